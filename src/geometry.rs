@@ -1,0 +1,38 @@
+//! Axis-aligned boxes and spheres, the shapes scenes are made of.
+
+use glam::Vec3;
+
+/// An axis-aligned box, `min` ≤ `max` component-wise, metres.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Aabb {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Aabb {
+    pub fn new(min: Vec3, max: Vec3) -> Self {
+        Self { min, max }
+    }
+    pub fn size(&self) -> Vec3 {
+        self.max - self.min
+    }
+    pub fn center(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+    /// True when `p` is inside or on the boundary.
+    pub fn contains(&self, p: Vec3) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+    /// True when `p` is strictly inside, by more than `margin` on every side.
+    pub fn contains_strict(&self, p: Vec3, margin: f32) -> bool {
+        p.cmpgt(self.min + Vec3::splat(margin)).all()
+            && p.cmplt(self.max - Vec3::splat(margin)).all()
+    }
+    /// True when `other` lies inside `self` (boundaries may touch).
+    pub fn contains_box(&self, other: &Aabb) -> bool {
+        other.min.cmpge(self.min).all() && other.max.cmple(self.max).all()
+    }
+    pub fn intersects(&self, other: &Aabb) -> bool {
+        self.min.cmplt(other.max).all() && other.min.cmplt(self.max).all()
+    }
+}

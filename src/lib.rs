@@ -1,0 +1,15 @@
+//! macsph — the MAC–SPH mixed fluid model of Suárez & Susín, with a Rerun visual debugger.
+//!
+//! The simulation ([`world::World`]) knows nothing of Rerun: it reports to
+//! [`observe::Observer`]s, which receive [`observe::Frame`] snapshots and metric rows.
+
+pub mod effects;
+pub mod geometry;
+pub mod metrics;
+pub mod observe;
+pub mod particles;
+pub mod run;
+pub mod scene;
+pub mod sph;
+pub mod stream;
+pub mod world;

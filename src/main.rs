@@ -1,0 +1,183 @@
+//! The `macsph` command line.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use clap::{Parser, Subcommand};
+
+use macsph::metrics::CsvObserver;
+use macsph::observe::Observer;
+use macsph::run::{self, Ending, RunOptions};
+use macsph::scene::{Mode, Scene};
+use macsph::stream::{self, StreamArgs};
+use macsph::world::World;
+
+/// macsph: the MAC–SPH mixed fluid model, with a Rerun visual debugger.
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene.
+    Run(RunArgs),
+    /// Validate a scene and print what a run would do.
+    Check {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Solver mode, overriding the scene's.
+        #[arg(long, value_enum)]
+        mode: Option<Mode>,
+    },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// The scene file (TOML).
+    scene: PathBuf,
+    /// Solver mode, overriding the scene's.
+    #[arg(long, value_enum)]
+    mode: Option<Mode>,
+    /// Simulated time to stop at, seconds (default: the scene's `time.end`).
+    #[arg(long, value_name = "SECONDS")]
+    until: Option<f64>,
+    /// Stop after this many steps.
+    #[arg(long, value_name = "N")]
+    steps: Option<u64>,
+    /// Write one CSV row of metrics per step.
+    #[arg(long, value_name = "FILE.csv")]
+    metrics: Option<PathBuf>,
+    /// No progress bar and no summary.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    stream: StreamArgs,
+}
+
+fn load(path: &Path, mode: Option<Mode>) -> anyhow::Result<World> {
+    let mut scene = Scene::load(path)?;
+    if let Some(m) = mode {
+        scene.spec.mode = m;
+        scene.revalidate()?;
+    }
+    Ok(World::new(scene)?)
+}
+
+fn check(path: &Path, mode: Option<Mode>) -> anyhow::Result<()> {
+    let world = load(path, mode)?;
+    let spec = &world.scene.spec;
+    println!(
+        "scene {} ({}), mode {}",
+        world.scene.name,
+        path.display(),
+        world.mode.name()
+    );
+    println!(
+        "particles: {} fluid, {} wall",
+        world.len(),
+        world.boundary.len()
+    );
+    for (k, name) in world.sets.iter().enumerate() {
+        let n = world
+            .particles
+            .sets
+            .iter()
+            .filter(|m| *m & (1u64 << k) != 0)
+            .count();
+        println!("  set {name}: {n} particles");
+    }
+    println!(
+        "spacing {} m, h {} m (support {} m), c0 {} m/s, P0 {:.1} Pa",
+        world.params.spacing, world.kernel.h, world.kernel.support, world.params.c0, world.tait.p0
+    );
+    let dt = world
+        .params
+        .max_dt
+        .min(world.params.cfl * world.kernel.h / world.params.c0);
+    println!(
+        "estimated dt {dt:.3e} s (acoustic limit at rest), about {:.0} steps to t = {} s",
+        spec.time.end / dt as f64,
+        spec.time.end
+    );
+    println!("effects:");
+    for e in world.effect_lines() {
+        println!("  {e}");
+    }
+    if world.effect_lines().is_empty() {
+        println!("  (none)");
+    }
+    println!("step:");
+    for (k, s) in world.stages().iter().enumerate() {
+        println!(
+            "  {:>2}. {:<11} {} (+{} B/particle)",
+            k + 1,
+            s.stage.name(),
+            s.origin,
+            s.bytes_per_particle
+        );
+    }
+    for g in &world.gauges {
+        println!("gauge {} at x = {}, z = {}", g.name, g.x, g.z);
+    }
+    Ok(())
+}
+
+fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
+    let mut world = load(&args.scene, args.mode)?;
+    // Open every output before the first step, so a bad path costs nothing.
+    let mut outputs: Vec<Box<dyn Observer>> = Vec::new();
+    if let Some(p) = &args.metrics {
+        outputs.push(Box::new(CsvObserver::create(p)?));
+    }
+    if let Some(o) = stream::open(&args.stream)? {
+        outputs.push(o);
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let opts = RunOptions {
+        until: args.until,
+        steps: args.steps,
+        progress: !args.quiet,
+        stop: Some(stop),
+    };
+    let mut observers: Vec<&mut dyn Observer> = outputs
+        .iter_mut()
+        .map(|b| b.as_mut() as &mut dyn Observer)
+        .collect();
+    let summary = run::run(&mut world, &mut observers, &opts)?;
+    if !args.quiet {
+        eprintln!(
+            "{} steps to t = {:.4} s in {:.2} s ({:.0} particle-steps/s), {} frames{}",
+            summary.steps,
+            summary.sim_time,
+            summary.wall_seconds,
+            summary.steps as f64 * world.len() as f64 / summary.wall_seconds.max(1e-9),
+            summary.frames,
+            if summary.ending == Ending::Stopped {
+                ", stopped on request"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(args) => run_scene(args),
+        Command::Check { scene, mode } => check(scene, *mode),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

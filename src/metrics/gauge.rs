@@ -1,0 +1,93 @@
+//! Wave gauges: the free-surface height above a horizontal position `(x, z)`, as the
+//! highest level up to which the liquid is continuous from the floor (a DualSPHysics-style
+//! gauge). The liquid fraction `φ(y) = Σ_j (m_j/ρ0) W(|g(y) − x_j|)` (walls included, so φ
+//! stays near 1 at the floor) is sampled upwards from the floor in steps of `s/4`; the
+//! height is where φ first falls below ½, interpolated between samples.
+
+use glam::{Vec3, Vec3A, Vec4};
+use rayon::prelude::*;
+
+use crate::scene::GaugeSpec;
+use crate::sph::boundary::Boundary;
+use crate::sph::kernel::Kernel;
+use crate::world::World;
+
+#[derive(Clone, Debug)]
+pub struct Gauge {
+    pub name: String,
+    pub x: f32,
+    pub z: f32,
+    /// Wall particles within `2h` of the gauge's vertical line: `(x, y, z, ψ)`.
+    walls: Vec<Vec4>,
+}
+
+impl Gauge {
+    pub fn new(spec: &GaugeSpec, boundary: &Boundary, kernel: &Kernel) -> Self {
+        let near = |p: &Vec4| (p.x - spec.x).powi(2) + (p.z - spec.z).powi(2) < kernel.support2;
+        let walls = boundary
+            .packed
+            .iter()
+            .filter(|p| near(p))
+            .copied()
+            .collect();
+        Self {
+            name: spec.name.clone(),
+            x: spec.x,
+            z: spec.z,
+            walls,
+        }
+    }
+
+    /// Surface height, metres (the floor's height when there is no liquid at the gauge).
+    pub fn height(&self, world: &World) -> f32 {
+        let k = &world.kernel;
+        let p = &world.particles;
+        let (gx, gz) = (self.x, self.z);
+        let inv_rho0 = 1.0 / world.tait.rho0;
+        let mut near: Vec<Vec4> =
+            p.x.par_iter()
+                .zip(p.mass.par_iter())
+                .with_min_len(4096)
+                .filter(|(x, _)| (x.x - gx).powi(2) + (x.z - gz).powi(2) < k.support2)
+                .map(|(x, &m)| x.extend(m * inv_rho0))
+                .collect();
+        near.extend(
+            self.walls
+                .iter()
+                .map(|w| Vec3::from(w.truncate()).extend(w.w * inv_rho0)),
+        );
+        let c = &world.walls.container;
+        let floor = c.min.y;
+        let phi = |y: f32| -> f32 {
+            let g = Vec3A::new(gx, y, gz);
+            near.iter()
+                .map(|q| {
+                    let r2 = (g - Vec3A::from_vec4(*q)).length_squared();
+                    if r2 < k.support2 {
+                        q.w * k.w(r2.sqrt())
+                    } else {
+                        0.0
+                    }
+                })
+                .sum()
+        };
+        let dy = 0.25 * world.params.spacing;
+        let mut y_prev = floor;
+        let mut phi_prev = phi(floor);
+        if phi_prev < 0.5 {
+            return floor;
+        }
+        let mut y = floor + dy;
+        while y <= c.max.y {
+            let f = phi(y);
+            if f < 0.5 {
+                let t = (phi_prev - 0.5) / (phi_prev - f).max(1e-12);
+                return y_prev + t * (y - y_prev);
+            }
+            y_prev = y;
+            phi_prev = f;
+            y += dy;
+        }
+        c.max.y
+    }
+}

@@ -1,0 +1,150 @@
+//! Per-step metrics: the column set of a run, the values of one row, and the CSV writer.
+
+pub mod gauge;
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::observe::{MetricsRow, Observer, RunInfo};
+use crate::world::World;
+
+/// The columns that always come first (`step` and `time` are carried by the row itself).
+pub const BASE_COLUMNS: [&str; 13] = [
+    "dt",
+    "wall_ms",
+    "n_sph",
+    "n_mixa",
+    "n_mixb",
+    "n_mac",
+    "max_density_error",
+    "mean_density_error",
+    "kinetic_energy",
+    "potential_energy",
+    "total_mass",
+    "wall_corrections",
+    "n_particles",
+];
+
+/// Column names of a world's metrics (without `step` and `time`).
+pub fn column_names(world: &World) -> Arc<[String]> {
+    let mut names: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
+    names.extend(
+        world
+            .stages()
+            .iter()
+            .map(|s| format!("stage_{}_ms", s.stage.name())),
+    );
+    names.extend(world.gauges.iter().map(|g| format!("gauge_{}", g.name)));
+    names.into()
+}
+
+/// The values of one row, in [`column_names`] order. `wall_ms` is the step's wall time.
+pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
+    let counts = world.class_counts();
+    let (max_err, mean_err) = world.density_error();
+    let mut values = vec![
+        world.dt as f64,
+        wall_ms,
+        counts[0] as f64,
+        counts[1] as f64,
+        counts[2] as f64,
+        counts[3] as f64,
+        max_err,
+        mean_err,
+        world.kinetic_energy(),
+        world.potential_energy(),
+        world.total_mass(),
+        world.wall_corrections as f64,
+        world.len() as f64,
+    ];
+    values.extend(world.stage_ms().iter().copied());
+    values.extend(world.gauge_heights().into_iter().map(|h| h as f64));
+    MetricsRow {
+        step: world.step,
+        time: world.time,
+        values,
+    }
+}
+
+/// Writes one CSV row per step: `step,time,<columns>`.
+pub struct CsvObserver {
+    path: PathBuf,
+    out: BufWriter<File>,
+}
+
+impl CsvObserver {
+    /// Create (truncate) the file now, so an unwritable path is refused before any step.
+    pub fn create(path: &Path) -> anyhow::Result<Self> {
+        let file = File::create(path).map_err(|e| {
+            anyhow::anyhow!("cannot write the metrics file {}: {e}", path.display())
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            out: BufWriter::new(file),
+        })
+    }
+}
+
+impl Observer for CsvObserver {
+    fn wants_metrics(&self) -> bool {
+        true
+    }
+    fn begin(&mut self, info: &RunInfo) -> anyhow::Result<()> {
+        write!(self.out, "step,time")?;
+        for n in info.metric_names.iter() {
+            write!(self.out, ",{n}")?;
+        }
+        writeln!(self.out)?;
+        Ok(())
+    }
+    fn metrics(&mut self, row: &MetricsRow) -> anyhow::Result<()> {
+        write!(self.out, "{},{:.9}", row.step, row.time)?;
+        for v in &row.values {
+            write!(self.out, ",{v}")?;
+        }
+        writeln!(self.out)?;
+        Ok(())
+    }
+    fn finish(&mut self) -> anyhow::Result<()> {
+        self.out
+            .flush()
+            .map_err(|e| anyhow::anyhow!("writing {}: {e}", self.path.display()))
+    }
+}
+
+/// Keeps every metrics row in memory (tests, studies).
+#[derive(Default)]
+pub struct MemoryMetrics {
+    pub names: Arc<[String]>,
+    pub rows: Vec<MetricsRow>,
+}
+
+impl MemoryMetrics {
+    /// Index of a column by name.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+    /// A whole column.
+    pub fn series(&self, name: &str) -> Vec<f64> {
+        let Some(k) = self.column(name) else {
+            return Vec::new();
+        };
+        self.rows.iter().map(|r| r.values[k]).collect()
+    }
+}
+
+impl Observer for MemoryMetrics {
+    fn wants_metrics(&self) -> bool {
+        true
+    }
+    fn begin(&mut self, info: &RunInfo) -> anyhow::Result<()> {
+        self.names = info.metric_names.clone();
+        Ok(())
+    }
+    fn metrics(&mut self, row: &MetricsRow) -> anyhow::Result<()> {
+        self.rows.push(row.clone());
+        Ok(())
+    }
+}

@@ -1,0 +1,121 @@
+//! The interface between the simulation and whatever watches it (a recorder, a CSV writer,
+//! a test). The simulation side builds [`Frame`] snapshots and [`MetricsRow`]s; observers
+//! consume them and never reach into the solver.
+
+use std::sync::Arc;
+
+use crate::geometry::Aabb;
+use crate::particles::ParticleClass;
+
+/// Static facts about a run, sent once before the first frame.
+#[derive(Clone, Debug, Default)]
+pub struct RunInfo {
+    /// Scene name (file stem).
+    pub scene_name: String,
+    /// The scene file's text, verbatim.
+    pub scene_text: String,
+    /// Solver mode: `sph`, `mac` or `mixed`.
+    pub mode: String,
+    /// The container (solid walls on all six sides), metres.
+    pub container: Aabb,
+    /// Static solid boxes inside the container, metres.
+    pub solids: Vec<Aabb>,
+    /// Radius to draw a particle with: half the particle spacing, metres.
+    pub particle_radius: f32,
+    /// Names of the particle sets, in id order.
+    pub sets: Vec<String>,
+    /// The assembled step, one line per stage (`stage: effect`).
+    pub stages: Vec<String>,
+    /// Active effects and their parameters, one line each.
+    pub effects: Vec<String>,
+    /// Metric column names, in the order of every [`MetricsRow::values`].
+    pub metric_names: Arc<[String]>,
+    /// Output frames per simulated second.
+    pub output_fps: f64,
+}
+
+/// Heights (metres, `y` up) of the mixed model's layer boundaries at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layers {
+    /// SPH/MIXA limit `l`.
+    pub sph_mixa: f32,
+    /// MIXA/MIXB boundary (`l − 2h`).
+    pub mixa_mixb: f32,
+    /// MIXB/MAC boundary (`l − 4h`).
+    pub mixb_mac: f32,
+    /// The MAC mesh's extent.
+    pub grid_bounds: Aabb,
+}
+
+/// One output frame: a snapshot of every particle, owned so it can cross a thread.
+#[derive(Clone, Debug, Default)]
+pub struct Frame {
+    pub step: u64,
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// Positions, metres.
+    pub positions: Vec<[f32; 3]>,
+    /// Velocities, m/s (empty when no observer asked for them).
+    pub velocities: Vec<[f32; 3]>,
+    /// Class of each particle.
+    pub classes: Vec<ParticleClass>,
+    /// Bit `k` set when the particle belongs to set `k` of [`RunInfo::sets`].
+    pub set_bits: Vec<u64>,
+    /// Layer heights in mixed mode.
+    pub layers: Option<Layers>,
+    /// Active animator forces: (set name, centre of mass, acceleration m/s²).
+    pub forces: Vec<(String, [f32; 3], [f32; 3])>,
+}
+
+/// One row of per-step metrics; names are in [`RunInfo::metric_names`].
+#[derive(Clone, Debug)]
+pub struct MetricsRow {
+    pub step: u64,
+    pub time: f64,
+    pub values: Vec<f64>,
+}
+
+/// Something that watches a run. All methods have no-op defaults.
+pub trait Observer: Send {
+    /// Called once before the first step.
+    fn begin(&mut self, _info: &RunInfo) -> anyhow::Result<()> {
+        Ok(())
+    }
+    /// Whether this observer wants particle velocities in frames (they cost a copy).
+    fn wants_velocities(&self) -> bool {
+        false
+    }
+    /// Whether this observer wants frames at all.
+    fn wants_frames(&self) -> bool {
+        false
+    }
+    /// Whether this observer wants metric rows.
+    fn wants_metrics(&self) -> bool {
+        false
+    }
+    /// An output frame (at the scene's output rate).
+    fn frame(&mut self, _frame: &Frame) -> anyhow::Result<()> {
+        Ok(())
+    }
+    /// A metrics row (every step).
+    fn metrics(&mut self, _row: &MetricsRow) -> anyhow::Result<()> {
+        Ok(())
+    }
+    /// A log line (an applied command, a warning, the reason a run stopped).
+    fn log(&mut self, _step: u64, _time: f64, _level: LogLevel, _text: &str) {}
+    /// Called once at the end, also after a failure: the output must be left valid.
+    fn finish(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogLevel {
+    Info,
+    Warn,
+    Error,
+}
+
+/// An observer that does nothing: for tests and benchmarks.
+pub struct NoopObserver;
+impl Observer for NoopObserver {}

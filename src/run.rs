@@ -1,0 +1,221 @@
+//! The run loop: steps a world until its end, hands frames and metric rows to observers,
+//! and stops cleanly (observers finished, output valid) on completion, on a stop request
+//! and on a blow-up.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::metrics;
+use crate::observe::{Frame, LogLevel, Observer, RunInfo};
+use crate::world::{BlowUp, World};
+
+/// How long to run and how to show progress.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// End at this simulated time, seconds (default: the scene's `time.end`).
+    pub until: Option<f64>,
+    /// End after this many steps (whichever of `until` and `steps` comes first).
+    pub steps: Option<u64>,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+    /// Set from outside (Ctrl-C) to stop after the current step.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+/// Why a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ending {
+    /// Reached the end time or step count.
+    Completed,
+    /// A stop was requested.
+    Stopped,
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub sim_time: f64,
+    pub wall_seconds: f64,
+    pub frames: u64,
+    pub ending: Ending,
+}
+
+/// A run that could not finish.
+#[derive(Debug)]
+pub enum RunError {
+    BlowUp(BlowUp),
+    Observer(anyhow::Error),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::BlowUp(b) => write!(f, "{b}"),
+            RunError::Observer(e) => write!(f, "output failed: {e:#}"),
+        }
+    }
+}
+impl std::error::Error for RunError {}
+
+/// Static facts for observers.
+pub fn run_info(world: &World) -> RunInfo {
+    RunInfo {
+        scene_name: world.scene.name.clone(),
+        scene_text: world.scene.text.clone(),
+        mode: world.mode.name().to_string(),
+        container: world.walls.container,
+        solids: world.walls.solids.clone(),
+        particle_radius: 0.5 * world.params.spacing,
+        sets: world.sets.clone(),
+        stages: world
+            .stages()
+            .iter()
+            .map(|s| format!("{}: {}", s.stage.name(), s.origin))
+            .collect(),
+        effects: world.effect_lines(),
+        metric_names: metrics::column_names(world),
+        output_fps: world.scene.spec.output.fps,
+    }
+}
+
+/// A snapshot of the world for observers.
+pub fn frame(world: &World, with_velocities: bool) -> Frame {
+    let p = &world.particles;
+    Frame {
+        step: world.step,
+        time: world.time,
+        positions: p.x.iter().map(|x| x.to_array()).collect(),
+        velocities: if with_velocities {
+            p.v.iter().map(|v| v.to_array()).collect()
+        } else {
+            Vec::new()
+        },
+        classes: p.class.clone(),
+        set_bits: p.sets.clone(),
+        layers: None,
+        forces: Vec::new(),
+    }
+}
+
+/// Run `world` to its end, reporting to `observers`. Observers are always finished, also
+/// when the run fails, so files they write stay valid.
+pub fn run(
+    world: &mut World,
+    observers: &mut [&mut dyn Observer],
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    let result = run_inner(world, observers, opts);
+    let mut finish_error = None;
+    for o in observers.iter_mut() {
+        if let Err(RunError::BlowUp(b)) = &result {
+            o.log(b.step, b.time, LogLevel::Error, &b.to_string());
+        }
+        if let Err(e) = o.finish() {
+            finish_error.get_or_insert(e);
+        }
+    }
+    match (result, finish_error) {
+        (Err(e), _) => Err(e),
+        (Ok(_), Some(e)) => Err(RunError::Observer(e)),
+        (Ok(s), None) => Ok(s),
+    }
+}
+
+fn run_inner(
+    world: &mut World,
+    observers: &mut [&mut dyn Observer],
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    let info = run_info(world);
+    for o in observers.iter_mut() {
+        o.begin(&info).map_err(RunError::Observer)?;
+    }
+    let until = opts.until.unwrap_or(world.scene.spec.time.end);
+    let max_steps = opts.steps.unwrap_or(u64::MAX);
+    let wants_frames = observers.iter().any(|o| o.wants_frames());
+    let wants_velocities = observers.iter().any(|o| o.wants_velocities());
+    let wants_metrics = observers.iter().any(|o| o.wants_metrics());
+    let frame_dt = 1.0 / world.scene.spec.output.fps;
+    let mut next_frame = world.time;
+    let mut frames = 0u64;
+
+    let bar = opts.progress.then(|| {
+        let b = indicatif::ProgressBar::new(((until - world.time).max(0.0) * 1000.0).ceil() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:40} sim {msg} (eta {eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+
+    let start = Instant::now();
+    let start_step = world.step;
+    let mut ending = Ending::Completed;
+    loop {
+        if wants_frames && world.time + 1e-12 >= next_frame {
+            let f = frame(world, wants_velocities);
+            for o in observers.iter_mut() {
+                if o.wants_frames() {
+                    o.frame(&f).map_err(RunError::Observer)?;
+                }
+            }
+            frames += 1;
+            next_frame += frame_dt;
+            // Never emit two frames for one step, even when steps are longer than frames.
+            while next_frame <= world.time {
+                next_frame += frame_dt;
+            }
+        }
+        if world.time >= until - 1e-12 || world.step - start_step >= max_steps {
+            break;
+        }
+        if opts
+            .stop
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::Relaxed))
+        {
+            ending = Ending::Stopped;
+            for o in observers.iter_mut() {
+                o.log(
+                    world.step,
+                    world.time,
+                    LogLevel::Warn,
+                    "run stopped on request",
+                );
+            }
+            break;
+        }
+        let t0 = Instant::now();
+        world.step().map_err(RunError::BlowUp)?;
+        let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+        if wants_metrics {
+            let row = metrics::row(world, wall_ms);
+            for o in observers.iter_mut() {
+                if o.wants_metrics() {
+                    o.metrics(&row).map_err(RunError::Observer)?;
+                }
+            }
+        }
+        if let Some(b) = &bar {
+            b.set_position((world.time * 1000.0) as u64);
+            b.set_message(format!(
+                "{:.3}/{:.3} s, step {}",
+                world.time, until, world.step
+            ));
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    Ok(RunSummary {
+        steps: world.step - start_step,
+        sim_time: world.time,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        frames,
+        ending,
+    })
+}

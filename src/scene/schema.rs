@@ -1,0 +1,340 @@
+//! The scene schema. Every field is documented with its unit and default; `scenes/README.md`
+//! restates this for scene authors.
+
+use glam::Vec3;
+use serde::Deserialize;
+
+use crate::geometry::Aabb;
+
+/// The whole scene file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    /// Solver mode. Default `sph`.
+    #[serde(default)]
+    pub mode: Mode,
+    /// The container: an axis-aligned box with solid walls on all six sides.
+    pub container: BoxSpec,
+    /// Static solid boxes inside the container (`[[solid]]`).
+    #[serde(default, rename = "solid")]
+    pub solids: Vec<BoxSpec>,
+    /// Particle spacing and smoothing length.
+    pub particles: ParticleParams,
+    /// Fluid constants.
+    #[serde(default)]
+    pub fluid: FluidParams,
+    /// Named fluid blocks (`[[block]]`); each is a particle set.
+    #[serde(rename = "block")]
+    pub blocks: Vec<BlockSpec>,
+    /// Time stepping.
+    #[serde(default)]
+    pub time: TimeParams,
+    /// Bounding the drift of the continuity density.
+    #[serde(default)]
+    pub density: DensityParams,
+    /// Effects to simulate: only what is listed runs.
+    #[serde(default)]
+    pub effects: EffectsSpec,
+    /// Wave gauges (`[[gauge]]`).
+    #[serde(default, rename = "gauge")]
+    pub gauges: Vec<GaugeSpec>,
+    /// Recorded output.
+    #[serde(default)]
+    pub output: OutputParams,
+}
+
+/// Which solver runs the liquid.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Weakly compressible SPH everywhere.
+    #[default]
+    Sph,
+    /// The MAC grid alone (closed, completely filled domains).
+    Mac,
+    /// MAC in the deep bulk, SPH near the surface, MIXA/MIXB layers between.
+    Mixed,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Sph => "sph",
+            Mode::Mac => "mac",
+            Mode::Mixed => "mixed",
+        }
+    }
+}
+
+/// An axis-aligned box, metres.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Lower corner `[x, y, z]`, metres (`y` is up).
+    pub min: [f32; 3],
+    /// Upper corner `[x, y, z]`, metres.
+    pub max: [f32; 3],
+}
+
+impl BoxSpec {
+    pub fn aabb(&self) -> Aabb {
+        Aabb::new(Vec3::from(self.min), Vec3::from(self.max))
+    }
+}
+
+/// A sphere, metres.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSpec {
+    /// Centre `[x, y, z]`, metres.
+    pub center: [f32; 3],
+    /// Radius, metres.
+    pub radius: f32,
+}
+
+/// Particle spacing and smoothing length.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleParams {
+    /// Initial distance between neighbouring particles (a cubic lattice), metres. Required.
+    pub spacing: f32,
+    /// Smoothing length `h`, metres; the kernel's support is `2h`. Default `1.2 × spacing`.
+    #[serde(default)]
+    pub h: Option<f32>,
+    /// Reorder particles by neighbour cell every this many steps (cache locality). Default 20.
+    #[serde(default = "default_reorder_every")]
+    pub reorder_every: u32,
+}
+
+fn default_reorder_every() -> u32 {
+    20
+}
+
+impl ParticleParams {
+    /// The smoothing length in force.
+    pub fn h(&self) -> f32 {
+        self.h.unwrap_or(1.2 * self.spacing)
+    }
+}
+
+/// Fluid constants.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidParams {
+    /// Rest density `ρ0`, kg/m³. Default 1000 (water).
+    #[serde(default = "default_rest_density")]
+    pub rest_density: f32,
+    /// Numerical speed of sound `c0`, m/s; sets the Tait constant `P0 = ρ0·c0²/7`.
+    /// Give this or `p0`, not both. Default 30 when neither is given.
+    #[serde(default)]
+    pub speed_of_sound: Option<f32>,
+    /// Tait constant `P0` of eq. 6, Pa. Alternative to `speed_of_sound`.
+    #[serde(default)]
+    pub p0: Option<f32>,
+    /// Kinematic viscosity `ν`, m²/s, used by the MAC grid's diffusion. Default 1e-6 (water).
+    #[serde(default = "default_viscosity")]
+    pub viscosity: f32,
+    /// Clamp negative Tait pressures to zero (no tension at the free surface). Default true.
+    #[serde(default = "yes")]
+    pub clamp_negative_pressure: bool,
+}
+
+fn default_rest_density() -> f32 {
+    1000.0
+}
+fn default_viscosity() -> f32 {
+    1e-6
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for FluidParams {
+    fn default() -> Self {
+        Self {
+            rest_density: default_rest_density(),
+            speed_of_sound: None,
+            p0: None,
+            viscosity: default_viscosity(),
+            clamp_negative_pressure: true,
+        }
+    }
+}
+
+impl FluidParams {
+    /// Speed of sound in force, m/s.
+    pub fn c0(&self) -> f32 {
+        match (self.speed_of_sound, self.p0) {
+            (Some(c), _) => c,
+            (None, Some(p0)) => (7.0 * p0 / self.rest_density).sqrt(),
+            (None, None) => 30.0,
+        }
+    }
+    /// Tait constant `P0`, Pa.
+    pub fn p0(&self) -> f32 {
+        self.p0
+            .unwrap_or_else(|| self.rest_density * self.c0() * self.c0() / 7.0)
+    }
+}
+
+/// A named block of fluid: a box or a sphere. Every block is a particle set.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockSpec {
+    /// Set name (letters, digits, `_`, `-`); unique. Required.
+    pub name: String,
+    /// The block as a box (give `box` or `sphere`).
+    #[serde(default, rename = "box")]
+    pub box_: Option<BoxSpec>,
+    /// The block as a sphere.
+    #[serde(default)]
+    pub sphere: Option<SphereSpec>,
+    /// Initial velocity `[x, y, z]`, m/s. Default at rest.
+    #[serde(default)]
+    pub velocity: [f32; 3],
+    /// Start with the hydrostatic density profile below the block's top (a liquid at rest
+    /// on the floor). Default true for boxes, false for spheres.
+    #[serde(default)]
+    pub hydrostatic: Option<bool>,
+}
+
+/// Time stepping.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeParams {
+    /// Courant factor of the acoustic limit `dt ≤ cfl·h/(c0 + v_max)`. Default 0.25: with
+    /// the spiky kernel, leap-frog grows a lattice mode above about 0.3 (measured on
+    /// `scenes/bench_block.toml`).
+    #[serde(default = "default_cfl")]
+    pub cfl: f32,
+    /// Upper bound on the step, seconds. Default 1e-3.
+    #[serde(default = "default_max_dt")]
+    pub max_dt: f32,
+    /// Simulated time at which the run ends, seconds. Default 1.
+    #[serde(default = "default_end")]
+    pub end: f64,
+}
+
+fn default_cfl() -> f32 {
+    0.25
+}
+fn default_max_dt() -> f32 {
+    1e-3
+}
+fn default_end() -> f64 {
+    1.0
+}
+
+impl Default for TimeParams {
+    fn default() -> Self {
+        Self {
+            cfl: default_cfl(),
+            max_dt: default_max_dt(),
+            end: default_end(),
+        }
+    }
+}
+
+/// Keeping the continuity density bounded.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DensityParams {
+    /// Every this many steps, re-initialise density by a Shepard filter
+    /// (`ρ_i = Σ m_j W_ij / Σ (m_j/ρ_j) W_ij`). 0 disables it. Default 30.
+    #[serde(default = "default_shepard_every")]
+    pub shepard_every: u32,
+    /// δ of the δ-SPH density diffusion term (Molteni & Colagrossi 2009, with the hydrostatic
+    /// correction of Fourtakas et al. 2019), in [0, 1]. 0 disables it. Default 0.1.
+    #[serde(default = "default_diffusion")]
+    pub diffusion: f32,
+}
+
+fn default_diffusion() -> f32 {
+    0.1
+}
+
+fn default_shepard_every() -> u32 {
+    30
+}
+
+impl Default for DensityParams {
+    fn default() -> Self {
+        Self {
+            shepard_every: default_shepard_every(),
+            diffusion: default_diffusion(),
+        }
+    }
+}
+
+/// The effects a scene asks for. Anything absent is not simulated and costs nothing.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EffectsSpec {
+    /// Uniform body acceleration.
+    #[serde(default)]
+    pub gravity: Option<GravitySpec>,
+    /// Viscosity model for the SPH particles.
+    #[serde(default)]
+    pub viscosity: Option<ViscositySpec>,
+}
+
+/// Gravity.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GravitySpec {
+    /// Acceleration `[x, y, z]`, m/s². Default `[0, -9.81, 0]`.
+    #[serde(default = "default_g")]
+    pub acceleration: [f32; 3],
+}
+
+fn default_g() -> [f32; 3] {
+    [0.0, -9.81, 0.0]
+}
+
+/// Viscosity model.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields, tag = "model", rename_all = "snake_case")]
+pub enum ViscositySpec {
+    /// Monaghan's artificial viscosity (Monaghan 1992):
+    /// `Π_ij = −α·c0·h·(v_ij·x_ij) / (ρ̄_ij (|x_ij|² + 0.01h²))` for approaching pairs.
+    Artificial {
+        /// Dimensionless `α`, in [0, 1]. Default 0.02.
+        #[serde(default = "default_alpha")]
+        alpha: f32,
+    },
+}
+
+fn default_alpha() -> f32 {
+    0.02
+}
+
+/// A wave gauge: the free-surface height above a horizontal position.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaugeSpec {
+    /// Column name suffix (`gauge_<name>`). Required, unique.
+    pub name: String,
+    /// Horizontal position `x`, metres.
+    pub x: f32,
+    /// Horizontal position `z`, metres.
+    pub z: f32,
+}
+
+/// Recorded output.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputParams {
+    /// Output frames per simulated second. Default 25.
+    #[serde(default = "default_fps")]
+    pub fps: f64,
+}
+
+fn default_fps() -> f64 {
+    25.0
+}
+
+impl Default for OutputParams {
+    fn default() -> Self {
+        Self { fps: default_fps() }
+    }
+}

@@ -1,0 +1,309 @@
+//! Validation of a parsed scene: ranges and contradictions, each refused with the field's
+//! line before any step runs.
+
+use glam::Vec3;
+
+use super::error::{Locator, SceneError};
+use super::schema::*;
+use crate::geometry::Aabb;
+
+/// The most particle sets a run can hold (blocks plus run-time selections).
+pub const MAX_SETS: usize = 64;
+
+/// The lowest speed of sound accepted, as a multiple of the scene's reference speed
+/// `sqrt(|v0|² + 2·g·H)` (`H` the height of the highest fluid above the floor). Below about
+/// 10× the density error exceeds 1 %; below 3× the liquid is a gas.
+pub const MIN_SOUND_SPEED_RATIO: f32 = 3.0;
+
+fn finite3(v: [f32; 3]) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+fn check_box(b: &BoxSpec, field: &str, loc: &Locator) -> Result<Aabb, SceneError> {
+    if !finite3(b.min) || !finite3(b.max) {
+        return Err(loc.error(field, "coordinates must be finite numbers"));
+    }
+    let a = b.aabb();
+    if !a.min.cmplt(a.max).all() {
+        return Err(loc.error(
+            &format!("{field}.max"),
+            format!(
+                "must exceed `min` on every axis (min {:?}, max {:?})",
+                b.min, b.max
+            ),
+        ));
+    }
+    Ok(a)
+}
+
+pub fn valid_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 64
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+}
+
+/// The bounding box of a block.
+pub fn block_bounds(b: &BlockSpec) -> Option<Aabb> {
+    match (&b.box_, &b.sphere) {
+        (Some(bx), None) => Some(bx.aabb()),
+        (None, Some(s)) => {
+            let c = Vec3::from(s.center);
+            Some(Aabb::new(
+                c - Vec3::splat(s.radius),
+                c + Vec3::splat(s.radius),
+            ))
+        }
+        _ => None,
+    }
+}
+
+pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
+    let container = check_box(&spec.container, "container", loc)?;
+
+    // Particles.
+    let s = spec.particles.spacing;
+    if !(s.is_finite() && s > 0.0) {
+        return Err(loc.error(
+            "particles.spacing",
+            format!("must be a positive length in metres, got {s}"),
+        ));
+    }
+    if s * 2.0 > container.size().min_element() {
+        return Err(loc.error(
+            "particles.spacing",
+            format!(
+                "{s} m is larger than half the container's smallest side ({} m)",
+                container.size().min_element()
+            ),
+        ));
+    }
+    if let Some(h) = spec.particles.h {
+        if !(h.is_finite() && h >= 0.5 * s && h <= 3.0 * s) {
+            return Err(loc.error(
+                "particles.h",
+                format!(
+                    "must lie in [0.5, 3] × spacing = [{}, {}] m, got {h}",
+                    0.5 * s,
+                    3.0 * s
+                ),
+            ));
+        }
+    }
+    if spec.particles.reorder_every == 0 {
+        return Err(loc.error("particles.reorder_every", "must be at least 1"));
+    }
+
+    let dd = spec.density.diffusion;
+    if !(dd.is_finite() && (0.0..=1.0).contains(&dd)) {
+        return Err(loc.error("density.diffusion", format!("must lie in [0, 1], got {dd}")));
+    }
+
+    // Fluid.
+    let f = &spec.fluid;
+    if !(f.rest_density.is_finite() && f.rest_density > 0.0) {
+        return Err(loc.error(
+            "fluid.rest_density",
+            format!("must be positive (kg/m³), got {}", f.rest_density),
+        ));
+    }
+    if f.speed_of_sound.is_some() && f.p0.is_some() {
+        return Err(loc.error("fluid.p0", "give either `speed_of_sound` or `p0`, not both"));
+    }
+    if let Some(c) = f.speed_of_sound {
+        if !(c.is_finite() && c > 0.0) {
+            return Err(loc.error(
+                "fluid.speed_of_sound",
+                format!("must be positive (m/s), got {c}"),
+            ));
+        }
+    }
+    if let Some(p0) = f.p0 {
+        if !(p0.is_finite() && p0 > 0.0) {
+            return Err(loc.error("fluid.p0", format!("must be positive (Pa), got {p0}")));
+        }
+    }
+    if !(f.viscosity.is_finite() && f.viscosity >= 0.0) {
+        return Err(loc.error(
+            "fluid.viscosity",
+            format!(
+                "must be a non-negative kinematic viscosity (m²/s), got {}",
+                f.viscosity
+            ),
+        ));
+    }
+
+    // Solids.
+    let mut solids = Vec::new();
+    for (i, b) in spec.solids.iter().enumerate() {
+        let field = format!("solid[{i}]");
+        let a = check_box(b, &field, loc)?;
+        if !container.contains_box(&a) {
+            return Err(loc.error(&field, "solid box lies (partly) outside the container"));
+        }
+        solids.push(a);
+    }
+
+    // Blocks.
+    if spec.blocks.is_empty() {
+        return Err(loc.error("block", "a scene needs at least one `[[block]]` of fluid"));
+    }
+    if spec.blocks.len() > MAX_SETS {
+        return Err(loc.error("block", format!("at most {MAX_SETS} blocks")));
+    }
+    let mut top = container.min.y;
+    let mut max_speed2: f32 = 0.0;
+    for (i, b) in spec.blocks.iter().enumerate() {
+        let field = format!("block[{i}]");
+        if !valid_name(&b.name) {
+            return Err(loc.error(
+                &format!("{field}.name"),
+                format!(
+                    "`{}` is not a valid set name (letters, digits, `_`, `-`)",
+                    b.name
+                ),
+            ));
+        }
+        if spec.blocks[..i].iter().any(|o| o.name == b.name) {
+            return Err(loc.error(
+                &format!("{field}.name"),
+                format!("set name `{}` is used twice", b.name),
+            ));
+        }
+        let bounds = match (&b.box_, &b.sphere) {
+            (Some(bx), None) => check_box(bx, &format!("{field}.box"), loc)?,
+            (None, Some(sp)) => {
+                if !finite3(sp.center) || !(sp.radius.is_finite() && sp.radius > 0.0) {
+                    return Err(loc.error(
+                        &format!("{field}.sphere"),
+                        "needs a finite centre and a positive radius",
+                    ));
+                }
+                block_bounds(b).expect("sphere")
+            }
+            (Some(_), Some(_)) => {
+                return Err(loc.error(&field, "give either `box` or `sphere`, not both"))
+            }
+            (None, None) => {
+                return Err(loc.error(
+                    &field,
+                    "needs a shape: `box = { min, max }` or `sphere = { center, radius }`",
+                ))
+            }
+        };
+        if !container.contains_box(&bounds) {
+            return Err(loc.error(
+                &field,
+                format!("block `{}` lies (partly) outside the container", b.name),
+            ));
+        }
+        if bounds.size().max_element() < s {
+            return Err(loc.error(
+                &field,
+                format!("block `{}` is smaller than one particle spacing", b.name),
+            ));
+        }
+        if solids.iter().any(|so| so.contains_box(&bounds)) {
+            return Err(loc.error(
+                &field,
+                format!("block `{}` lies entirely inside a solid", b.name),
+            ));
+        }
+        if !finite3(b.velocity) {
+            return Err(loc.error(&format!("{field}.velocity"), "must be finite"));
+        }
+        top = top.max(bounds.max.y);
+        max_speed2 = max_speed2.max(Vec3::from(b.velocity).length_squared());
+    }
+
+    // Time.
+    let t = &spec.time;
+    if !(t.cfl.is_finite() && t.cfl > 0.0 && t.cfl <= 1.0) {
+        return Err(loc.error("time.cfl", format!("must lie in (0, 1], got {}", t.cfl)));
+    }
+    if !(t.max_dt.is_finite() && t.max_dt > 0.0 && t.max_dt <= 0.1) {
+        return Err(loc.error(
+            "time.max_dt",
+            format!("must lie in (0, 0.1] s, got {}", t.max_dt),
+        ));
+    }
+    if !(t.end.is_finite() && t.end > 0.0) {
+        return Err(loc.error(
+            "time.end",
+            format!("must be a positive time in seconds, got {}", t.end),
+        ));
+    }
+
+    // Effects.
+    let mut g = 0.0;
+    if let Some(gr) = &spec.effects.gravity {
+        if !finite3(gr.acceleration) || Vec3::from(gr.acceleration).length() > 1000.0 {
+            return Err(loc.error(
+                "effects.gravity.acceleration",
+                "must be finite and below 1000 m/s²",
+            ));
+        }
+        g = Vec3::from(gr.acceleration).length();
+    }
+    if let Some(ViscositySpec::Artificial { alpha }) = &spec.effects.viscosity {
+        if !(alpha.is_finite() && (0.0..=1.0).contains(alpha)) {
+            return Err(loc.error(
+                "effects.viscosity.alpha",
+                format!("must lie in [0, 1], got {alpha}"),
+            ));
+        }
+    }
+
+    // The speed of sound must dominate the flow's speeds.
+    let v_ref = (max_speed2 + 2.0 * g * (top - container.min.y)).sqrt();
+    let c0 = f.c0();
+    if v_ref > 0.0 && c0 < MIN_SOUND_SPEED_RATIO * v_ref {
+        let field = if f.p0.is_some() {
+            "fluid.p0"
+        } else {
+            "fluid.speed_of_sound"
+        };
+        return Err(loc.error(
+            field,
+            format!(
+                "speed of sound {c0:.2} m/s is below {MIN_SOUND_SPEED_RATIO} × the scene's reference speed {v_ref:.2} m/s \
+                 (sqrt(|v0|² + 2gH)); the liquid would behave as a gas"
+            ),
+        ));
+    }
+
+    // Gauges.
+    for (i, gs) in spec.gauges.iter().enumerate() {
+        let field = format!("gauge[{i}]");
+        if !valid_name(&gs.name) {
+            return Err(loc.error(
+                &format!("{field}.name"),
+                format!("`{}` is not a valid gauge name", gs.name),
+            ));
+        }
+        if spec.gauges[..i].iter().any(|o| o.name == gs.name) {
+            return Err(loc.error(
+                &format!("{field}.name"),
+                format!("gauge name `{}` is used twice", gs.name),
+            ));
+        }
+        let inside = |v: f32, lo: f32, hi: f32| v.is_finite() && v > lo && v < hi;
+        if !inside(gs.x, container.min.x, container.max.x) {
+            return Err(loc.error(&format!("{field}.x"), "must lie inside the container"));
+        }
+        if !inside(gs.z, container.min.z, container.max.z) {
+            return Err(loc.error(&format!("{field}.z"), "must lie inside the container"));
+        }
+    }
+
+    // Output.
+    let fps = spec.output.fps;
+    if !(fps.is_finite() && fps > 0.0 && fps <= 10_000.0) {
+        return Err(loc.error(
+            "output.fps",
+            format!("must lie in (0, 10000] frames per simulated second, got {fps}"),
+        ));
+    }
+    Ok(())
+}

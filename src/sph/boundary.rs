@@ -1,0 +1,145 @@
+//! Solid walls as boundary particles.
+//!
+//! Model: dummy boundary particles on the fluid's own lattice, filling every solid (the
+//! container's six walls and each static box) to the depth the kernel reaches from the
+//! fluid side, `⌈(2h − s/2)/s⌉` layers, so a fluid particle at a wall sees a full
+//! neighbourhood. Each carries the mass-equivalent `ψ = ρ0·s³`. A wall particle acts as the
+//! fluid particle's mirror image: in the pressure force it mirrors the particle's own
+//! pressure and density (`p_b = p_i`, `ρ_b = ρ_i`, the pressure mirroring of Akinci et al.
+//! 2012), so `a_i −= Σ_b ψ (2 p_i/ρ_i²) ∇W_ib`; in the continuity equation it mirrors the
+//! normal velocity, `dρ_i/dt += Σ_b ψ (2 v_i)·∇W_ib` (tangential parts cancel over a flat
+//! wall). With both mirrored the wall's force does exactly the work its continuity term
+//! stores as compression, so walls neither create nor destroy energy. Viscosity does not act
+//! across walls, so liquid slides along them (free slip) and does not stick.
+//!
+//! A geometric guard backs this up: after every drift a fluid particle found outside the
+//! container or inside a solid is put back a small margin inside the fluid region and its
+//! velocity into the wall removed. It is counted (`wall_corrections` metric): in a healthy
+//! run it stays at or near zero.
+
+use glam::{Vec3, Vec4};
+use rayon::prelude::*;
+
+use super::grid::{CellLayout, NeighbourGrid};
+use crate::geometry::Aabb;
+
+/// Static boundary particles, packed for the SPH pass.
+#[derive(Clone, Debug)]
+pub struct Boundary {
+    /// `(x, y, z, ψ)` in grid order.
+    pub packed: Vec<Vec4>,
+    pub grid: NeighbourGrid,
+}
+
+/// The fluid region's geometry: the container's inside minus the solids.
+#[derive(Clone, Debug)]
+pub struct Walls {
+    pub container: Aabb,
+    pub solids: Vec<Aabb>,
+    /// Distance kept from every wall by the guard, metres.
+    pub margin: f32,
+}
+
+impl Walls {
+    /// True when `p` is in the fluid region (inside the container, outside every solid).
+    pub fn is_fluid(&self, p: Vec3) -> bool {
+        self.container.contains(p) && !self.solids.iter().any(|s| s.contains_strict(p, 0.0))
+    }
+
+    /// Put `x` back into the fluid region if it left it; remove the velocity component
+    /// into the wall it crossed. Returns true when a correction was made.
+    #[inline]
+    pub fn guard(&self, x: &mut Vec3, v: &mut Vec3) -> bool {
+        let mut fixed = false;
+        let lo = self.container.min + Vec3::splat(self.margin);
+        let hi = self.container.max - Vec3::splat(self.margin);
+        for k in 0..3 {
+            if x[k] < lo[k] {
+                x[k] = lo[k];
+                v[k] = v[k].max(0.0);
+                fixed = true;
+            } else if x[k] > hi[k] {
+                x[k] = hi[k];
+                v[k] = v[k].min(0.0);
+                fixed = true;
+            }
+        }
+        for s in &self.solids {
+            if s.contains_strict(*x, -self.margin) {
+                // Leave through the nearest face.
+                let below = *x - s.min;
+                let above = s.max - *x;
+                let (mut best, mut axis, mut up) = (f32::INFINITY, 0, false);
+                for k in 0..3 {
+                    if below[k] < best {
+                        best = below[k];
+                        axis = k;
+                        up = false;
+                    }
+                    if above[k] < best {
+                        best = above[k];
+                        axis = k;
+                        up = true;
+                    }
+                }
+                if up {
+                    x[axis] = s.max[axis] + self.margin;
+                    v[axis] = v[axis].max(0.0);
+                } else {
+                    x[axis] = s.min[axis] - self.margin;
+                    v[axis] = v[axis].min(0.0);
+                }
+                fixed = true;
+            }
+        }
+        fixed
+    }
+}
+
+impl Boundary {
+    /// Sample the walls. `spacing` is the fluid lattice spacing, `support` = 2h,
+    /// `psi` the mass-equivalent of one boundary particle.
+    pub fn sample(walls: &Walls, spacing: f32, support: f32, psi: f32, layout: CellLayout) -> Self {
+        let layers = ((support - 0.5 * spacing) / spacing).ceil().max(1.0) as i32;
+        let c = walls.container;
+        let reach = layers as f32 * spacing;
+        let mut pts = Vec::new();
+        // The fluid lattice is `c.min + s/2 + k·s`; extend it `layers` beyond each wall.
+        let n = ((c.size() / spacing).round().as_ivec3()).max(glam::IVec3::ONE);
+        for kz in -layers..n.z + layers {
+            for ky in -layers..n.y + layers {
+                for kx in -layers..n.x + layers {
+                    let p = c.min
+                        + (Vec3::new(kx as f32, ky as f32, kz as f32) + Vec3::splat(0.5)) * spacing;
+                    let inside_container = c.contains_strict(p, 0.0);
+                    let in_wall = !inside_container;
+                    let in_solid = walls.solids.iter().any(|s| {
+                        s.contains_strict(p, 0.0) && {
+                            // Only the solid's outer shell within the kernel's reach.
+                            let depth = (p - s.min).min(s.max - p).min_element();
+                            depth <= reach
+                        }
+                    });
+                    if in_wall || in_solid {
+                        pts.push(p);
+                    }
+                }
+            }
+        }
+        let mut grid = NeighbourGrid::new(layout);
+        grid.build(&pts, None);
+        let packed = grid
+            .sorted
+            .par_iter()
+            .map(|&i| pts[i as usize].extend(psi))
+            .collect();
+        Self { packed, grid }
+    }
+
+    pub fn len(&self) -> usize {
+        self.packed.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.packed.is_empty()
+    }
+}

@@ -1,0 +1,276 @@
+//! Weakly compressible SPH as in the paper: kernel (eq. 7), Tait equation (eq. 6), density
+//! by the continuity equation, the symmetric pressure force, leap-frog (eq. 8).
+
+pub mod boundary;
+pub mod grid;
+pub mod kernel;
+
+use glam::{Vec3, Vec3A, Vec4};
+use rayon::prelude::*;
+
+use crate::effects::{DensityTerm, Pair, PairTerm};
+use crate::particles::{ParticleClass, Particles};
+use boundary::Boundary;
+use grid::NeighbourGrid;
+use kernel::Kernel;
+
+/// The Tait equation of state (eq. 6): `p = P0·((ρ/ρ0)^7 − 1)`.
+#[derive(Clone, Copy, Debug)]
+pub struct Tait {
+    /// Rest density `ρ0`, kg/m³.
+    pub rho0: f32,
+    /// `P0`, Pa.
+    pub p0: f32,
+    /// Clamp negative pressures to zero.
+    pub clamp_negative: bool,
+}
+
+impl Tait {
+    #[inline(always)]
+    pub fn pressure(&self, rho: f32) -> f32 {
+        let r = rho / self.rho0;
+        let r2 = r * r;
+        let r7 = r2 * r2 * r2 * r;
+        let p = self.p0 * (r7 - 1.0);
+        if self.clamp_negative {
+            p.max(0.0)
+        } else {
+            p
+        }
+    }
+    /// Density for a pressure (the inverse of eq. 6), kg/m³.
+    pub fn density(&self, p: f32) -> f32 {
+        self.rho0 * (p / self.p0 + 1.0).max(0.0).powf(1.0 / 7.0)
+    }
+}
+
+/// Per-step scratch of the SPH pass, reused so a step allocates nothing.
+#[derive(Default, Debug)]
+pub struct SphScratch {
+    /// `(x, y, z, p/ρ²)` of each gridded particle, in grid order.
+    pos: Vec<Vec4>,
+    /// `(vx, vy, vz, m)` in grid order.
+    vel: Vec<Vec4>,
+    /// `ρ` in grid order.
+    rho: Vec<f32>,
+    /// Results in grid order: `(ax, ay, az, dρ/dt)`.
+    out: Vec<Vec4>,
+}
+
+/// Which particles the SPH grid holds and which it computes.
+#[derive(Clone, Copy, Debug)]
+pub struct SphRoles<'a> {
+    /// `class[i]` of every particle.
+    pub class: &'a [ParticleClass],
+}
+
+/// Sort the particles that take part in SPH sums into the neighbour grid.
+pub fn build_grid(grid: &mut NeighbourGrid, particles: &Particles, in_sums: Option<&[bool]>) {
+    grid.build(&particles.x, in_sums);
+}
+
+/// Gather the gridded particles' state in grid order, pressures from `tait`.
+fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
+    let n = grid.len();
+    s.pos.resize(n, Vec4::ZERO);
+    s.vel.resize(n, Vec4::ZERO);
+    s.rho.resize(n, 0.0);
+    s.out.resize(n, Vec4::ZERO);
+    s.pos
+        .par_iter_mut()
+        .zip(s.vel.par_iter_mut())
+        .zip(s.rho.par_iter_mut())
+        .zip(grid.sorted.par_iter())
+        .with_min_len(2048)
+        .for_each(|(((pos, vel), rho), &i)| {
+            let i = i as usize;
+            let r = p.rho[i];
+            *pos = p.x[i].extend(p.p[i] / (r * r));
+            *vel = p.v[i].extend(p.mass[i]);
+            *rho = r;
+        });
+}
+
+/// The one neighbour pass of a step: for every SPH-treated particle, the pressure
+/// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects
+/// `T`, and the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term `D`. Writes `a` (overwritten)
+/// and `drho` of SPH-treated particles; other particles are left as they are.
+pub fn forces<T: PairTerm, D: DensityTerm>(
+    kernel: &Kernel,
+    grid: &NeighbourGrid,
+    boundary: &Boundary,
+    term: T,
+    diffusion: D,
+    particles: &mut Particles,
+    scratch: &mut SphScratch,
+) {
+    gather(grid, particles, scratch);
+    let k = *kernel;
+    let SphScratch { pos, vel, rho, out } = scratch;
+    let (pos, vel, rho) = (&*pos, &*vel, &*rho);
+    let class = &particles.class;
+    let sorted = &grid.sorted;
+    out.par_iter_mut()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(ki, o)| {
+            if !class[sorted[ki] as usize].is_sph_treated() {
+                return;
+            }
+            let pi4 = pos[ki];
+            let xi = Vec3A::from_vec4(pi4);
+            let press_i = pi4.w;
+            let vi4 = vel[ki];
+            let vi = Vec3A::from_vec4(vi4);
+            let rho_i = rho[ki];
+            let mut acc = Vec3A::ZERO;
+            let mut drho = 0.0f32;
+            grid.runs_around(grid.layout.coords(Vec3::from(xi)), |run| {
+                for j in run {
+                    let pj4 = pos[j];
+                    let d = xi - Vec3A::from_vec4(pj4);
+                    let r2 = d.length_squared();
+                    if r2 >= k.support2 || r2 <= 1e-12 {
+                        continue;
+                    }
+                    let r = r2.sqrt();
+                    let grad = d * k.grad_factor(r);
+                    let vj4 = vel[j];
+                    let m_j = vj4.w;
+                    let v = vi - Vec3A::from_vec4(vj4);
+                    acc -= grad * (m_j * (press_i + pj4.w));
+                    let rho_j = rho[j];
+                    drho += m_j * v.dot(grad) + diffusion.rate(d, r2, grad, rho_i, rho_j, m_j);
+                    acc += term.accel(&Pair {
+                        d,
+                        r2,
+                        v,
+                        rho_i,
+                        rho_j,
+                        m_j,
+                        grad,
+                    });
+                }
+            });
+            // Walls: the particle's mirror image (mirrored pressure, mirrored normal velocity),
+            // so the wall's force does exactly the work its continuity term stores.
+            boundary
+                .grid
+                .runs_around(boundary.grid.layout.coords(Vec3::from(xi)), |run| {
+                    for b in &boundary.packed[run] {
+                        let d = xi - Vec3A::from_vec4(*b);
+                        let r2 = d.length_squared();
+                        if r2 >= k.support2 || r2 <= 1e-12 {
+                            continue;
+                        }
+                        let grad = d * k.grad_factor(r2.sqrt());
+                        acc -= grad * (b.w * 2.0 * press_i);
+                        drho += b.w * 2.0 * vi.dot(grad);
+                    }
+                });
+            *o = Vec3::from(acc).extend(drho);
+        });
+    // Scatter back to particle order.
+    let ptr = ScatterPtr {
+        a: particles.a.as_mut_ptr(),
+        drho: particles.drho.as_mut_ptr(),
+    };
+    let class = &particles.class;
+    sorted
+        .par_iter()
+        .zip(out.par_iter())
+        .with_min_len(4096)
+        .for_each(|(&i, o)| {
+            let i = i as usize;
+            if class[i].is_sph_treated() {
+                let ptr = &ptr;
+                // SAFETY: `sorted` holds each particle index at most once, so writes are disjoint.
+                unsafe {
+                    *ptr.a.add(i) = o.truncate();
+                    *ptr.drho.add(i) = o.w;
+                }
+            }
+        });
+}
+
+struct ScatterPtr {
+    a: *mut Vec3,
+    drho: *mut f32,
+}
+// SAFETY: used only for disjoint writes, see `forces`.
+unsafe impl Sync for ScatterPtr {}
+unsafe impl Send for ScatterPtr {}
+
+/// Shepard re-initialisation of density, `ρ_i = Σ_j m_j W_ij / Σ_j (m_j/ρ_j) W_ij` over the
+/// gridded particles (self included): a kernel-weighted average of the neighbours' densities
+/// that removes the drift of the continuity equation while keeping pressure gradients.
+pub fn shepard(
+    kernel: &Kernel,
+    grid: &NeighbourGrid,
+    particles: &mut Particles,
+    scratch: &mut SphScratch,
+) {
+    gather(grid, particles, scratch);
+    let k = *kernel;
+    let SphScratch { pos, vel, rho, out } = scratch;
+    let (pos, vel, rho) = (&*pos, &*vel, &*rho);
+    let class = &particles.class;
+    let sorted = &grid.sorted;
+    out.par_iter_mut()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(ki, o)| {
+            if !class[sorted[ki] as usize].is_sph_treated() {
+                return;
+            }
+            let xi = Vec3A::from_vec4(pos[ki]);
+            let (mut num, mut den) = (0.0f32, 0.0f32);
+            grid.runs_around(grid.layout.coords(Vec3::from(xi)), |run| {
+                for j in run {
+                    let r2 = (xi - Vec3A::from_vec4(pos[j])).length_squared();
+                    if r2 < k.support2 {
+                        let w = k.w(r2.sqrt());
+                        let m = vel[j].w;
+                        num += m * w;
+                        den += m / rho[j] * w;
+                    }
+                }
+            });
+            o.w = if den > 0.0 { num / den } else { rho[ki] };
+        });
+    let rho_ptr = RhoPtr(particles.rho.as_mut_ptr());
+    let class = &particles.class;
+    sorted
+        .par_iter()
+        .zip(out.par_iter())
+        .with_min_len(4096)
+        .for_each(|(&i, o)| {
+            let i = i as usize;
+            if class[i].is_sph_treated() {
+                let p = &rho_ptr;
+                // SAFETY: disjoint writes, as in `forces`.
+                unsafe { *p.0.add(i) = o.w };
+            }
+        });
+}
+
+struct RhoPtr(*mut f32);
+// SAFETY: used only for disjoint writes.
+unsafe impl Sync for RhoPtr {}
+unsafe impl Send for RhoPtr {}
+
+/// Pressures of all SPH-treated particles from their densities.
+pub fn equation_of_state(tait: &Tait, particles: &mut Particles) {
+    let t = *tait;
+    particles
+        .p
+        .par_iter_mut()
+        .zip(particles.rho.par_iter())
+        .zip(particles.class.par_iter())
+        .with_min_len(4096)
+        .for_each(|((p, &rho), c)| {
+            if c.is_sph_treated() {
+                *p = t.pressure(rho);
+            }
+        });
+}

@@ -1,0 +1,691 @@
+//! The world owns all simulation state; [`World::step`] reads as the algorithm, one named,
+//! timed stage per line.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::time::Instant;
+
+use glam::{IVec3, Vec3};
+use rayon::prelude::*;
+
+use crate::effects::{ArtificialViscosity, DensityDiffusion, Gravity, NoDensityTerm, NoPairTerm};
+use crate::geometry::Aabb;
+use crate::metrics::gauge::Gauge;
+use crate::particles::{ParticleClass, Particles, PermuteScratch};
+use crate::scene::{Mode, Scene, ViscositySpec};
+use crate::sph::boundary::{Boundary, Walls};
+use crate::sph::grid::{CellLayout, NeighbourGrid};
+use crate::sph::kernel::Kernel;
+use crate::sph::{self, SphScratch, Tait};
+
+/// The stages a step can be assembled from, in the order they run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// Reorder particles by neighbour cell (every `reorder_every` steps).
+    Reorder,
+    /// Counting sort of particles into the `2h` grid.
+    Neighbours,
+    /// Shepard re-initialisation of density (every `shepard_every` steps).
+    Shepard,
+    /// Tait equation of state (eq. 6).
+    Pressure,
+    /// The neighbour pass: pressure force, continuity, pair effects.
+    SphForces,
+    /// Gravity on SPH-treated particles.
+    Gravity,
+    /// Adaptive time step.
+    TimeStep,
+    /// Leap-frog kick and drift (eq. 8).
+    Integrate,
+    /// Wall guard: nothing leaves the fluid region.
+    Walls,
+    /// Finite, inside, bounded.
+    Checks,
+}
+
+impl Stage {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Reorder => "reorder",
+            Stage::Neighbours => "neighbours",
+            Stage::Shepard => "shepard",
+            Stage::Pressure => "pressure",
+            Stage::SphForces => "sph_forces",
+            Stage::Gravity => "gravity",
+            Stage::TimeStep => "timestep",
+            Stage::Integrate => "integrate",
+            Stage::Walls => "walls",
+            Stage::Checks => "checks",
+        }
+    }
+}
+
+/// One stage of the assembled step, as `macsph check` prints it.
+#[derive(Clone, Debug)]
+pub struct StageInfo {
+    pub stage: Stage,
+    /// What put the stage there (an effect of the scene, or the solver itself).
+    pub origin: String,
+    /// Extra memory per particle this stage needs, bytes.
+    pub bytes_per_particle: usize,
+}
+
+/// SPH parameters in force, derived from the scene.
+#[derive(Clone, Copy, Debug)]
+pub struct SphParams {
+    /// Particle spacing `s`, metres.
+    pub spacing: f32,
+    /// Speed of sound `c0`, m/s.
+    pub c0: f32,
+    /// Courant factor of the acoustic limit.
+    pub cfl: f32,
+    /// Upper bound on `dt`, seconds.
+    pub max_dt: f32,
+    /// Shepard filter period in steps (0: never).
+    pub shepard_every: u32,
+    /// Reorder period in steps.
+    pub reorder_every: u32,
+    /// Speed above which a run is declared blown up, m/s.
+    pub speed_limit: f32,
+}
+
+/// A step that produced a non-finite or runaway value.
+#[derive(Clone, Debug)]
+pub struct BlowUp {
+    pub step: u64,
+    pub time: f64,
+    /// Stable particle id (its index at creation).
+    pub particle: u32,
+    /// Names of the sets it belongs to.
+    pub sets: Vec<String>,
+    pub class: ParticleClass,
+    /// The quantity at fault and its value.
+    pub quantity: String,
+}
+
+impl fmt::Display for BlowUp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let sets = if self.sets.is_empty() {
+            "none".to_string()
+        } else {
+            self.sets.join(", ")
+        };
+        write!(
+            f,
+            "numerical blow-up at step {} (t = {:.6} s): particle {} (set {}, class {}): {}",
+            self.step,
+            self.time,
+            self.particle,
+            sets,
+            self.class.name(),
+            self.quantity
+        )
+    }
+}
+
+impl std::error::Error for BlowUp {}
+
+/// A world that cannot be built from a scene.
+#[derive(Debug)]
+pub struct BuildError(pub String);
+impl fmt::Display for BuildError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for BuildError {}
+
+/// All state of a run.
+pub struct World {
+    pub scene: Scene,
+    pub mode: Mode,
+    pub params: SphParams,
+    pub kernel: Kernel,
+    pub tait: Tait,
+    pub walls: Walls,
+    pub particles: Particles,
+    /// Particle set names; bit `k` of `particles.sets` is set `k`.
+    pub sets: Vec<String>,
+    pub boundary: Boundary,
+    pub gauges: Vec<Gauge>,
+    gravity: Option<Gravity>,
+    viscosity: Option<ArtificialViscosity>,
+    diffusion: Option<DensityDiffusion>,
+    grid: NeighbourGrid,
+    scratch: SphScratch,
+    permute_scratch: PermuteScratch,
+    /// Completed steps.
+    pub step: u64,
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// The last step's `dt`, seconds.
+    pub dt: f32,
+    /// `dt` of the step before, for the variable-step leap-frog kick.
+    dt_prev: f32,
+    /// Stages of the assembled step, in order.
+    stages: Vec<StageInfo>,
+    /// Wall time of each stage in the last step, ms (same order as `stages`).
+    stage_ms: Vec<f64>,
+    /// Particles the wall guard had to put back in the last step.
+    pub wall_corrections: usize,
+    /// Test hook: force the next step's `dt` (seconds).
+    pub force_next_dt: Option<f32>,
+}
+
+impl World {
+    /// Build the world a scene describes.
+    pub fn new(scene: Scene) -> Result<World, BuildError> {
+        let spec = &scene.spec;
+        if spec.mode != Mode::Sph {
+            return Err(BuildError(format!(
+                "{}: mode `{}` is not available in this build yet; use mode = \"sph\"",
+                scene.path.display(),
+                spec.mode.name()
+            )));
+        }
+        let s = spec.particles.spacing;
+        let h = spec.particles.h();
+        let kernel = Kernel::new(h);
+        let rho0 = spec.fluid.rest_density;
+        let c0 = spec.fluid.c0();
+        let tait = Tait {
+            rho0,
+            p0: spec.fluid.p0(),
+            clamp_negative: spec.fluid.clamp_negative_pressure,
+        };
+        let container = spec.container.aabb();
+        let solids: Vec<Aabb> = spec.solids.iter().map(|b| b.aabb()).collect();
+        let walls = Walls {
+            container,
+            solids,
+            margin: 0.05 * s,
+        };
+        let gravity = spec.effects.gravity.map(|g| Gravity {
+            g: Vec3::from(g.acceleration),
+        });
+        let viscosity = spec.effects.viscosity.map(|v| match v {
+            ViscositySpec::Artificial { alpha } => ArtificialViscosity::new(alpha, c0, h),
+        });
+
+        let diffusion = (spec.density.diffusion > 0.0).then(|| {
+            DensityDiffusion::new(
+                spec.density.diffusion,
+                h,
+                c0,
+                rho0,
+                gravity.map_or(Vec3::ZERO, |g| g.g),
+            )
+        });
+        let mass = rho0 * s * s * s;
+        let particles = seed_particles(&scene, &walls, &tait, gravity.as_ref(), mass);
+        if particles.is_empty() {
+            return Err(BuildError(format!(
+                "{}: the fluid blocks hold no particle",
+                scene.path.display()
+            )));
+        }
+        let sets = spec.blocks.iter().map(|b| b.name.clone()).collect();
+
+        // One cell layout for fluid and walls: the container grown by the wall layers.
+        let reach = kernel.support + s;
+        let domain = Aabb::new(
+            container.min - Vec3::splat(reach),
+            container.max + Vec3::splat(reach),
+        );
+        let layout = CellLayout::covering(domain, kernel.support);
+        let boundary = Boundary::sample(&walls, s, kernel.support, mass, layout);
+        let gauges = spec
+            .gauges
+            .iter()
+            .map(|g| Gauge::new(g, &boundary, &kernel))
+            .collect();
+
+        let params = SphParams {
+            spacing: s,
+            c0,
+            cfl: spec.time.cfl,
+            max_dt: spec.time.max_dt,
+            shepard_every: spec.density.shepard_every,
+            reorder_every: spec.particles.reorder_every,
+            speed_limit: c0,
+        };
+        let mut world = World {
+            mode: spec.mode,
+            params,
+            kernel,
+            tait,
+            walls,
+            particles,
+            sets,
+            boundary,
+            gauges,
+            gravity,
+            viscosity,
+            diffusion,
+            grid: NeighbourGrid::new(layout),
+            scratch: SphScratch::default(),
+            permute_scratch: PermuteScratch::default(),
+            step: 0,
+            time: 0.0,
+            dt: 0.0,
+            dt_prev: 0.0,
+            stages: Vec::new(),
+            stage_ms: Vec::new(),
+            wall_corrections: 0,
+            force_next_dt: None,
+            scene,
+        };
+        world.stages = world.assemble();
+        world.stage_ms = vec![0.0; world.stages.len()];
+        sph::equation_of_state(&world.tait, &mut world.particles);
+        Ok(world)
+    }
+
+    /// The step assembled from the scene: solver stages plus one per declared effect.
+    fn assemble(&self) -> Vec<StageInfo> {
+        let solver = |stage, bytes| StageInfo {
+            stage,
+            origin: "sph solver".into(),
+            bytes_per_particle: bytes,
+        };
+        let mut v = vec![solver(Stage::Reorder, 0), solver(Stage::Neighbours, 8)];
+        if self.params.shepard_every > 0 {
+            v.push(StageInfo {
+                stage: Stage::Shepard,
+                origin: format!("density.shepard_every = {}", self.params.shepard_every),
+                bytes_per_particle: 0,
+            });
+        }
+        v.push(solver(Stage::Pressure, 0));
+        let mut pair = "sph solver".to_string();
+        if let Some(ViscositySpec::Artificial { alpha }) = &self.scene.spec.effects.viscosity {
+            pair += &format!(" + effects.viscosity (artificial, alpha = {alpha})");
+        }
+        if self.diffusion.is_some() {
+            pair += &format!(
+                " + density.diffusion (delta = {})",
+                self.scene.spec.density.diffusion
+            );
+        }
+        v.push(StageInfo {
+            stage: Stage::SphForces,
+            origin: pair,
+            bytes_per_particle: 52,
+        });
+        if let Some(g) = &self.gravity {
+            v.push(StageInfo {
+                stage: Stage::Gravity,
+                origin: format!("effects.gravity ({:?} m/s²)", g.g.to_array()),
+                bytes_per_particle: 0,
+            });
+        }
+        v.extend([
+            solver(Stage::TimeStep, 0),
+            solver(Stage::Integrate, 0),
+            solver(Stage::Walls, 0),
+            solver(Stage::Checks, 0),
+        ]);
+        v
+    }
+
+    /// Stages of the assembled step, in order.
+    pub fn stages(&self) -> &[StageInfo] {
+        &self.stages
+    }
+
+    /// Wall time of each stage in the last step, ms, in [`World::stages`] order.
+    pub fn stage_ms(&self) -> &[f64] {
+        &self.stage_ms
+    }
+
+    /// Active effects, one line each with their parameters.
+    pub fn effect_lines(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if let Some(g) = &self.gravity {
+            v.push(format!("gravity: acceleration = {:?} m/s²", g.g.to_array()));
+        }
+        if let Some(ViscositySpec::Artificial { alpha }) = &self.scene.spec.effects.viscosity {
+            v.push(format!(
+                "viscosity: artificial (Monaghan 1992), alpha = {alpha}, c0 = {} m/s, h = {} m",
+                self.params.c0, self.kernel.h
+            ));
+        }
+        v
+    }
+
+    pub fn gravity(&self) -> Option<&Gravity> {
+        self.gravity.as_ref()
+    }
+
+    /// Advance one step.
+    pub fn step(&mut self) -> Result<(), BlowUp> {
+        for s in self.stage_ms.iter_mut() {
+            *s = 0.0;
+        }
+        for k in 0..self.stages.len() {
+            let stage = self.stages[k].stage;
+            let t0 = Instant::now();
+            let result = self.run_stage(stage);
+            self.stage_ms[k] = t0.elapsed().as_secs_f64() * 1e3;
+            result?;
+        }
+        self.step += 1;
+        self.time += self.dt as f64;
+        Ok(())
+    }
+
+    fn run_stage(&mut self, stage: Stage) -> Result<(), BlowUp> {
+        match stage {
+            Stage::Reorder => self.reorder_if_due(),
+            Stage::Neighbours => sph::build_grid(&mut self.grid, &self.particles, None),
+            Stage::Shepard => {
+                if self.step > 0 && self.step % self.params.shepard_every as u64 == 0 {
+                    sph::shepard(
+                        &self.kernel,
+                        &self.grid,
+                        &mut self.particles,
+                        &mut self.scratch,
+                    );
+                }
+            }
+            Stage::Pressure => sph::equation_of_state(&self.tait, &mut self.particles),
+            Stage::SphForces => {
+                // Monomorphised per (viscosity, diffusion) choice: nothing undeclared is in the loop.
+                let (k, g, b, p, s) = (
+                    &self.kernel,
+                    &self.grid,
+                    &self.boundary,
+                    &mut self.particles,
+                    &mut self.scratch,
+                );
+                match (self.viscosity, self.diffusion) {
+                    (Some(v), Some(d)) => sph::forces(k, g, b, v, d, p, s),
+                    (Some(v), None) => sph::forces(k, g, b, v, NoDensityTerm, p, s),
+                    (None, Some(d)) => sph::forces(k, g, b, NoPairTerm, d, p, s),
+                    (None, None) => sph::forces(k, g, b, NoPairTerm, NoDensityTerm, p, s),
+                }
+            }
+            Stage::Gravity => {
+                if let Some(g) = &self.gravity {
+                    g.apply(&mut self.particles.a, &self.particles.class);
+                }
+            }
+            Stage::TimeStep => self.dt = self.choose_dt(),
+            Stage::Integrate => self.integrate(),
+            Stage::Walls => self.guard_walls(),
+            Stage::Checks => return self.check(),
+        }
+        Ok(())
+    }
+
+    fn reorder_if_due(&mut self) {
+        if self.step % self.params.reorder_every as u64 != 0 {
+            return;
+        }
+        self.grid.build(&self.particles.x, None);
+        let order = std::mem::take(&mut self.grid.sorted);
+        self.particles.permute(&order, &mut self.permute_scratch);
+        self.grid.sorted = order;
+    }
+
+    /// `dt = min(max_dt, cfl·h/(c0 + v_max), 0.25·sqrt(h/a_max))`, or the test hook's value.
+    fn choose_dt(&mut self) -> f32 {
+        if let Some(dt) = self.force_next_dt.take() {
+            return dt;
+        }
+        let p = &self.particles;
+        let (v2, a2) =
+            p.v.par_iter()
+                .zip(p.a.par_iter())
+                .zip(p.class.par_iter())
+                .with_min_len(4096)
+                .filter(|(_, c)| c.is_sph_treated())
+                .map(|((v, a), _)| (v.length_squared(), a.length_squared()))
+                .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)));
+        let h = self.kernel.h;
+        let prm = &self.params;
+        let mut dt = prm.max_dt.min(prm.cfl * h / (prm.c0 + v2.sqrt()));
+        if a2 > 0.0 {
+            dt = dt.min(0.25 * (h / a2.sqrt()).sqrt());
+        }
+        dt
+    }
+
+    /// Leap-frog (eq. 8) with a variable step: `v^{n+1/2} = v^{n−1/2} + ½(dt_{n−1} + dt_n)·a^n`,
+    /// `x^{n+1} = x^n + dt_n·v^{n+1/2}`, `ρ^{n+1} = ρ^n + dt_n·(dρ/dt)^n`.
+    fn integrate(&mut self) {
+        let dt = self.dt;
+        let kick = 0.5 * (self.dt_prev + dt);
+        let p = &mut self.particles;
+        p.v_half
+            .par_iter_mut()
+            .zip(p.a.par_iter())
+            .zip(p.x.par_iter_mut())
+            .zip(p.rho.par_iter_mut().zip(p.drho.par_iter()))
+            .zip(p.class.par_iter())
+            .with_min_len(4096)
+            .for_each(|((((vh, a), x), (rho, drho)), c)| {
+                if c.is_sph_treated() {
+                    *vh += *a * kick;
+                    *x += *vh * dt;
+                    *rho += *drho * dt;
+                }
+            });
+        self.dt_prev = dt;
+    }
+
+    /// Put back anything that left the fluid region; then estimate `v^{n+1}` for the next
+    /// step's forces: `v^{n+1} ≈ v^{n+1/2} + ½dt_n·a^n` ("half a step ahead").
+    fn guard_walls(&mut self) {
+        let dt = self.dt;
+        let walls = &self.walls;
+        let p = &mut self.particles;
+        self.wall_corrections =
+            p.x.par_iter_mut()
+                .zip(p.v_half.par_iter_mut())
+                .zip(p.v.par_iter_mut().zip(p.a.par_iter()))
+                .with_min_len(4096)
+                .map(|((x, vh), (v, a))| {
+                    let fixed = walls.guard(x, vh);
+                    *v = *vh + *a * (0.5 * dt);
+                    fixed as usize
+                })
+                .sum();
+    }
+
+    /// Positions, velocities and densities finite; speeds below the limit; densities within
+    /// [0.3, 3]·ρ0; every particle in the fluid region.
+    fn check(&self) -> Result<(), BlowUp> {
+        let p = &self.particles;
+        let limit2 = self.params.speed_limit * self.params.speed_limit;
+        let rho0 = self.tait.rho0;
+        let walls = &self.walls;
+        let bad = (0..p.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .find_first(|&i| {
+                let (x, v, r) = (p.x[i], p.v_half[i], p.rho[i]);
+                !(x.is_finite() && v.is_finite() && r.is_finite())
+                    || v.length_squared() > limit2
+                    || !(0.3 * rho0..=3.0 * rho0).contains(&r)
+                    || !walls.is_fluid(x)
+            });
+        let Some(i) = bad else { return Ok(()) };
+        let (x, v, r) = (p.x[i], p.v_half[i], p.rho[i]);
+        let quantity = if !x.is_finite() {
+            format!("position = {:?} is not finite", x.to_array())
+        } else if !v.is_finite() {
+            format!("velocity = {:?} is not finite", v.to_array())
+        } else if !r.is_finite() {
+            format!("density = {r} is not finite")
+        } else if v.length_squared() > limit2 {
+            format!(
+                "speed = {:.3} m/s exceeds the limit {:.3} m/s (the speed of sound)",
+                v.length(),
+                self.params.speed_limit
+            )
+        } else if !(0.3 * rho0..=3.0 * rho0).contains(&r) {
+            format!("density = {r:.3} kg/m³ is outside [0.3, 3]·ρ0")
+        } else {
+            format!("position = {:?} is outside the fluid region", x.to_array())
+        };
+        Err(BlowUp {
+            step: self.step,
+            time: self.time,
+            particle: p.id[i],
+            sets: self.set_names(p.sets[i]),
+            class: p.class[i],
+            quantity,
+        })
+    }
+
+    /// Names of the sets in a membership mask.
+    pub fn set_names(&self, mask: u64) -> Vec<String> {
+        self.sets
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| mask & (1u64 << k) != 0)
+            .map(|(_, n)| n.clone())
+            .collect()
+    }
+
+    /// Particles per class.
+    pub fn class_counts(&self) -> [usize; 4] {
+        self.particles
+            .class
+            .par_iter()
+            .with_min_len(4096)
+            .fold(
+                || [0usize; 4],
+                |mut c, k| {
+                    c[*k as usize] += 1;
+                    c
+                },
+            )
+            .reduce(
+                || [0; 4],
+                |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]],
+            )
+    }
+
+    /// `(max |ρ/ρ0 − 1|, mean |ρ/ρ0 − 1|)` over SPH-treated particles.
+    pub fn density_error(&self) -> (f64, f64) {
+        let rho0 = self.tait.rho0 as f64;
+        let p = &self.particles;
+        let (max, sum, n) = p
+            .rho
+            .par_iter()
+            .zip(p.class.par_iter())
+            .with_min_len(4096)
+            .filter(|(_, c)| c.is_sph_treated())
+            .map(|(&r, _)| {
+                let e = (r as f64 / rho0 - 1.0).abs();
+                (e, e, 1usize)
+            })
+            .reduce(
+                || (0.0, 0.0, 0),
+                |a, b| (a.0.max(b.0), a.1 + b.1, a.2 + b.2),
+            );
+        (max, if n > 0 { sum / n as f64 } else { 0.0 })
+    }
+
+    /// Kinetic energy `Σ ½ m |v|²` at the whole step, joules.
+    pub fn kinetic_energy(&self) -> f64 {
+        let p = &self.particles;
+        p.v.par_iter()
+            .zip(p.mass.par_iter())
+            .map(|(v, &m)| 0.5 * m as f64 * v.length_squared() as f64)
+            .sum()
+    }
+
+    /// Potential energy in the declared gravity (0 without gravity), joules.
+    pub fn potential_energy(&self) -> f64 {
+        self.gravity.map_or(0.0, |g| {
+            g.potential_energy(&self.particles.x, &self.particles.mass)
+        })
+    }
+
+    /// Total mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.particles.mass.par_iter().map(|&m| m as f64).sum()
+    }
+
+    /// Free-surface height at each gauge, metres.
+    pub fn gauge_heights(&self) -> Vec<f32> {
+        self.gauges.iter().map(|g| g.height(self)).collect()
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.particles.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.particles.is_empty()
+    }
+
+    /// The neighbour grid as of the last `Neighbours` stage.
+    pub fn neighbour_grid(&self) -> &NeighbourGrid {
+        &self.grid
+    }
+}
+
+/// Fill the blocks with particles on one global lattice `container.min + (k + ½)·s`, so
+/// overlapping blocks share particles (which then belong to both sets) and no two particles
+/// coincide. Lattice points inside solids are skipped.
+fn seed_particles(
+    scene: &Scene,
+    walls: &Walls,
+    tait: &Tait,
+    gravity: Option<&Gravity>,
+    mass: f32,
+) -> Particles {
+    let spec = &scene.spec;
+    let s = spec.particles.spacing;
+    let origin = walls.container.min;
+    let mut taken: HashMap<IVec3, usize> = HashMap::new();
+    let mut particles = Particles::default();
+    let g = gravity.map_or(0.0, |g| g.g.length());
+    for (k, block) in spec.blocks.iter().enumerate() {
+        let bit = 1u64 << k;
+        let bounds = crate::scene::block_bounds(block).expect("validated block");
+        let lo = ((bounds.min - origin) / s - Vec3::splat(0.5))
+            .ceil()
+            .as_ivec3();
+        let hi = ((bounds.max - origin) / s - Vec3::splat(0.5))
+            .floor()
+            .as_ivec3();
+        let hydrostatic = block.hydrostatic.unwrap_or(block.box_.is_some()) && g > 0.0;
+        let top = bounds.max.y;
+        for kz in lo.z..=hi.z {
+            for ky in lo.y..=hi.y {
+                for kx in lo.x..=hi.x {
+                    let idx = IVec3::new(kx, ky, kz);
+                    let x = origin + (idx.as_vec3() + Vec3::splat(0.5)) * s;
+                    let inside = match (&block.box_, &block.sphere) {
+                        (Some(_), _) => bounds.contains(x),
+                        (None, Some(sp)) => (x - Vec3::from(sp.center)).length() <= sp.radius,
+                        _ => false,
+                    };
+                    if !inside || !walls.is_fluid(x) || !walls.container.contains_strict(x, 0.0) {
+                        continue;
+                    }
+                    if let Some(&i) = taken.get(&idx) {
+                        particles.sets[i] |= bit;
+                        continue;
+                    }
+                    let rho = if hydrostatic {
+                        tait.density(tait.rho0 * g * (top - x.y).max(0.0))
+                    } else {
+                        tait.rho0
+                    };
+                    taken.insert(idx, particles.len());
+                    particles.push(x, rho, mass, bit);
+                    let v = Vec3::from(block.velocity);
+                    *particles.v_half.last_mut().expect("pushed") = v;
+                    *particles.v.last_mut().expect("pushed") = v;
+                }
+            }
+        }
+    }
+    particles
+}
