@@ -1,8 +1,11 @@
-//! Pressure Poisson solve: SOR against MIC(0)-PCG on 64³ and 128³ grids, and whole-step time.
+//! Pressure Poisson solve: red-black SOR against multigrid-preconditioned CG (`mgpcg`, the
+//! default) and MIC(0)-PCG (`pcg`) on 64³ and 128³ grids, and whole-step time.
 //!
 //! The right-hand side is the first pressure solve of a closed, stirred box: a rough random
 //! velocity field (order 1 m/s on every face) under gravity, so every frequency is present; the
-//! initial guess is zero. Both solvers stop at the same relative residual 1e-6.
+//! initial guess is zero. All solvers stop at the same relative residual 1e-6. SOR runs with
+//! GDN98's ω = 1.7 (the default) and with the near-optimal ω = 2/(1 + sin(π/n)). Times are
+//! medians of the runs (SOR at 128³: one run).
 //!
 //! `cargo bench --bench mac_poisson` (env: `MAC_BENCH_SIZES=64,128`, `MAC_BENCH_RUNS=5`,
 //! `MAC_BENCH_SOR_CAP=20000` caps SOR's iterations; a capped run is extrapolated from its

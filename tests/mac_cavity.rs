@@ -1,0 +1,142 @@
+//! Lid-driven cavity at Re = 100, quasi-2D, against Ghia, Ghia & Shin (1982).
+
+use glam::{DVec3, Vec3};
+use macsph::geometry::Aabb;
+use macsph::mac::{MacGrid, MacParams, WallKind, WallOverrides};
+use std::path::PathBuf;
+
+/// `(y, u)` along the vertical centreline and `(x, v)` along the horizontal one.
+fn ghia() -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/ghia_1982_re100.csv");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "reference data {} is missing ({e}); the cavity test compares against it",
+            path.display()
+        )
+    });
+    let (mut u, mut v) = (Vec::new(), Vec::new());
+    for line in text.lines() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') || line.starts_with('y') {
+            continue;
+        }
+        let f: Vec<f64> = line
+            .split(',')
+            .map(|s| {
+                s.trim()
+                    .parse()
+                    .unwrap_or_else(|_| panic!("bad number in {line:?}"))
+            })
+            .collect();
+        assert_eq!(f.len(), 4, "expected y,u,x,v in {line:?}");
+        u.push((f[0], f[1]));
+        v.push((f[2], f[3]));
+    }
+    assert!(
+        u.len() >= 10,
+        "too few reference points in {}",
+        path.display()
+    );
+    (u, v)
+}
+
+/// Runs the cavity on `n × n × 2` cells to steady state; returns the largest deviation from the
+/// reference at its points, in units of the lid speed.
+fn cavity(n: usize, ref_u: &[(f64, f64)], ref_v: &[(f64, f64)], verbose: bool) -> f64 {
+    let h = 1.0 / n as f64;
+    let lid = 1.0;
+    let re = 100.0;
+    let nu = lid * 1.0 / re;
+    let params = MacParams {
+        cell_size: Some(h),
+        lid_velocity: [lid, 0.0, 0.0],
+        wall: WallKind::NoSlip,
+        walls: WallOverrides {
+            z_min: Some(WallKind::FreeSlip),
+            z_max: Some(WallKind::FreeSlip),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let domain = Aabb::new(Vec3::ZERO, Vec3::new(1.0, 1.0, (2.0 * h) as f32));
+    let mut g = MacGrid::new(domain, &params, nu).expect("grid");
+    assert_eq!(g.dims(), [n, n, 2]);
+    let t0 = std::time::Instant::now();
+    let mut steps = 0;
+    let mut change = f64::INFINITY;
+    let mut prev = g.velocity(0).to_vec();
+    while g.time() < 40.0 {
+        let dt = g.stable_dt();
+        let st = g.step(dt, DVec3::ZERO);
+        assert!(st.poisson_converged, "{st:?}");
+        steps += 1;
+        if steps % 50 == 0 {
+            // steady when the field changes by < 1e-5 of the lid speed per unit time
+            let u = g.velocity(0);
+            let dmax = u
+                .iter()
+                .zip(&prev)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            change = dmax / (50.0 * dt);
+            prev.copy_from_slice(u);
+            if change < 1e-5 * lid {
+                break;
+            }
+        }
+    }
+    let zmid = h;
+    let mut worst: f64 = 0.0;
+    for &(y, u_ref) in ref_u {
+        let u = g.velocity_at(DVec3::new(0.5, y, zmid)).x;
+        if verbose {
+            println!(
+                "u(0.5, {y:.4}) = {u:+.5}  Ghia {u_ref:+.5}  err {:+.4}",
+                u - u_ref
+            );
+        }
+        worst = worst.max((u - u_ref).abs());
+    }
+    for &(x, v_ref) in ref_v {
+        let v = g.velocity_at(DVec3::new(x, 0.5, zmid)).y;
+        if verbose {
+            println!(
+                "v({x:.4}, 0.5) = {v:+.5}  Ghia {v_ref:+.5}  err {:+.4}",
+                v - v_ref
+            );
+        }
+        worst = worst.max((v - v_ref).abs());
+    }
+    println!(
+        "{n}×{n}×2: t = {:.2} after {steps} steps, d|u|/dt = {change:e}, worst error {worst:.4} of the lid speed, {:.1} s",
+        g.time(),
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(change < 1e-5 * lid, "{n}: not steady: |du/dt| = {change:e}");
+    worst / lid
+}
+
+/// Re = 100 (lid speed 1, unit cavity, ν = 0.01), quasi-2D: 2 cells in z with free-slip z walls,
+/// no-slip elsewhere, the lid `u = 1` on top. At steady state (`max |Δu|/Δt < 1e-5`) the
+/// velocities along both centrelines, sampled with `velocity_at` at Ghia et al.'s points, are
+/// within 3 % of the lid speed of the reference on 32 × 32 cells, and the error shrinks at least
+/// like `h^1.5` from 16 × 16 to 32 × 32 (the scheme is second order in space: measured ×4).
+#[test]
+fn lid_driven_cavity_re100_matches_ghia() {
+    let (ref_u, ref_v) = ghia();
+    let coarse = cavity(16, &ref_u, &ref_v, false);
+    let fine = cavity(32, &ref_u, &ref_v, true);
+    println!(
+        "worst error: 16² {coarse:.4}, 32² {fine:.4} of the lid speed, ratio {:.2}",
+        coarse / fine
+    );
+    assert!(
+        fine <= 0.03,
+        "32²: centreline velocities differ from Ghia et al. by {fine:.4} (> 3 % of the lid speed)"
+    );
+    assert!(
+        coarse / fine >= 2f64.powf(1.5),
+        "error does not converge: 16² {coarse:.4}, 32² {fine:.4}"
+    );
+}
