@@ -5,8 +5,11 @@ use macsph::geometry::Aabb;
 use macsph::mac::{MacGrid, MacParams, WallKind, WallOverrides};
 use std::path::PathBuf;
 
+/// Points `(position, velocity)` along a centreline.
+type Profile = Vec<(f64, f64)>;
+
 /// `(y, u)` along the vertical centreline and `(x, v)` along the horizontal one.
-fn ghia() -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+fn ghia() -> (Profile, Profile) {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/ghia_1982_re100.csv");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {

@@ -55,11 +55,16 @@ fn markers_stay_in_fluid_cells() {
             markers.push(x);
         }
     }
+    // plus the regular seeding, one per cell
+    let seeded = g.seed_markers(1);
+    assert!(seeded.iter().all(|&x| in_fluid(&g, x)));
+    markers.extend(seeded);
     let start = markers.clone();
     let grav = DVec3::new(0.0, -9.81, 0.0);
     for step in 0..350 {
         let dt = g.stable_dt();
-        g.step(dt, grav);
+        let st = g.step(dt, grav);
+        assert!(st.poisson_converged, "step {step}: {st:?}");
         let mdt = if step < 300 { dt } else { 5.0 * dt };
         g.advect_markers(&mut markers, mdt);
         let bad = markers.iter().filter(|&&x| !in_fluid(&g, x)).count();

@@ -120,3 +120,32 @@ fn validate_error_names_the_field() {
     assert_eq!(e.field, "tolerance");
     assert!(e.to_string().starts_with("mac.tolerance:"), "{e}");
 }
+
+#[test]
+fn grid_constructor_refuses_bad_input() {
+    use glam::Vec3;
+    use macsph::geometry::Aabb;
+    use macsph::mac::{MacError, MacGrid};
+    let unit = Aabb::new(Vec3::ZERO, Vec3::ONE);
+    let bad = MacParams {
+        sor_omega: 2.5,
+        ..Default::default()
+    };
+    match MacGrid::new(unit, &bad, 1e-3) {
+        Err(MacError::Param(e)) => assert_eq!(e.field, "sor_omega"),
+        other => panic!("expected a parameter error, got {other:?}"),
+    }
+    let e = MacGrid::new(unit, &MacParams::default(), -1.0).unwrap_err();
+    assert!(e.to_string().contains("viscosity"), "{e}");
+    let flat = Aabb::new(Vec3::ZERO, Vec3::new(1.0, 0.0, 1.0));
+    let e = MacGrid::new(flat, &MacParams::default(), 1e-3).unwrap_err();
+    assert!(e.to_string().contains("positive size"), "{e}");
+    // default cell size: shortest side / 32
+    let g = MacGrid::new(
+        Aabb::new(Vec3::ZERO, Vec3::new(2.0, 1.0, 0.5)),
+        &MacParams::default(),
+        1e-3,
+    )
+    .unwrap();
+    assert_eq!(g.dims(), [128, 64, 32]);
+}

@@ -150,3 +150,53 @@ fn sor_and_fast_solvers_give_the_same_field() {
         }
     }
 }
+
+/// A fluid pocket sealed inside a one-cell-thick solid shell is a second closed (singular)
+/// group: every solver converges, the divergence bound holds, and the pocket's pressure has zero
+/// mean on its own.
+#[test]
+fn sealed_pocket_is_a_group_of_its_own() {
+    for solver in [PoissonSolver::Mgpcg, PoissonSolver::Pcg, PoissonSolver::Sor] {
+        let tol = 1e-6;
+        let mut g = stirred_box(solver, tol, false);
+        // shell: cells 6..=13 in every axis solid, then the inside 7..=12 fluid again
+        for k in 6..=13 {
+            for j in 6..=13 {
+                for i in 6..=13 {
+                    let inside = [i, j, k].iter().all(|c| (7..=12).contains(c));
+                    let kind = if inside {
+                        CellKind::Fluid
+                    } else {
+                        CellKind::Solid
+                    };
+                    g.set_cell_kind(i, j, k, kind);
+                }
+            }
+        }
+        g.set_velocity_field(|x| DVec3::new(rng_at(x, 4), rng_at(x, 5), rng_at(x, 6)));
+        for step in 0..5 {
+            let dt = g.stable_dt();
+            let st = g.step(dt, DVec3::new(0.0, -9.81, 0.0));
+            assert!(st.poisson_converged, "{solver:?} step {step}: {st:?}");
+            assert!(st.max_divergence <= tol * st.rhs_l2 * (1.0 + 1e-6) + 1e-13);
+            if step == 0 {
+                println!("{solver:?}: {} iterations with a sealed pocket", st.poisson_iterations);
+            }
+        }
+        let mut sum = 0.0;
+        let mut max: f64 = 0.0;
+        for k in 7..=12 {
+            for j in 7..=12 {
+                for i in 7..=12 {
+                    sum += g.pressure_cell(i, j, k);
+                    max = max.max(g.pressure_cell(i, j, k).abs());
+                }
+            }
+        }
+        let mean = sum / 216.0;
+        assert!(
+            mean.abs() <= 1e-9 * max.max(1.0),
+            "{solver:?}: pocket mean pressure {mean:e}"
+        );
+    }
+}

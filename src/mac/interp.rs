@@ -46,6 +46,33 @@ impl MacGrid {
         self.trilinear(&self.p, r + DVec3::splat(0.5))
     }
 
+    /// Markers on a regular `per_axis³` sub-lattice of every fluid cell (cell-centred within the
+    /// cell), in cell index order: a deterministic seeding of the MAC-class particles.
+    pub fn seed_markers(&self, per_axis: usize) -> Vec<Vec3> {
+        let m = per_axis.max(1);
+        let mut out = Vec::new();
+        for k in 1..=self.n[2] {
+            for j in 1..=self.n[1] {
+                for i in 1..=self.n[0] {
+                    if self.kind[self.index(i, j, k)] != CellKind::Fluid {
+                        continue;
+                    }
+                    let lo = self.origin
+                        + self.h * DVec3::new(i as f64 - 1.0, j as f64 - 1.0, k as f64 - 1.0);
+                    for c in 0..m {
+                        for b in 0..m {
+                            for a in 0..m {
+                                let f = (DVec3::new(a as f64, b as f64, c as f64) + 0.5) / m as f64;
+                                out.push((lo + self.h * f).as_vec3());
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Whether `x` lies in a non-solid interior cell (fluid or prescribed).
     pub fn is_open(&self, x: DVec3) -> bool {
         match self.cell_of(x) {

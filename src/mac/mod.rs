@@ -27,8 +27,8 @@
 //!    between central and donor-cell differences by `γ`, ghost values from the wall condition
 //!    taken per stencil (so one-cell-thin obstacles are handled too);
 //! 3. `Δp = (F_x + G_y + H_z)/dt` in the fluid cells: homogeneous Neumann at walls, Dirichlet at
-//!    prescribed cells; red-black SOR, MIC(0)-PCG or multigrid-preconditioned CG (see
-//!    [`poisson`]), all to `‖r‖₂ ≤ tol·‖b‖₂`, warm-started from the previous pressure. A group
+//!    prescribed cells; red-black SOR, MIC(0)-PCG or multigrid-preconditioned CG
+//!    ([`PoissonSolver`]), all to `‖r‖₂ ≤ tol·‖b‖₂`, warm-started from the previous pressure. A group
 //!    of connected fluid cells touching no prescribed cell is singular (pressure defined up to a
 //!    constant): its right-hand side is made compatible by removing its mean, and its pressure
 //!    has zero mean;
@@ -46,11 +46,10 @@ mod interp;
 mod momentum;
 mod multigrid;
 mod params;
-pub mod poisson;
+mod poisson;
 mod topology;
 
 pub use params::{MacParamError, MacParams, PoissonSolver, WallKind, WallOverrides};
-pub use poisson::SolveReport;
 
 use crate::geometry::Aabb;
 use glam::DVec3;
@@ -160,6 +159,13 @@ pub(crate) struct GhostCell {
 }
 
 /// The MAC staggered grid and its solver state. See the module documentation.
+///
+/// Typical use, pure MAC (`mode = "mac"`): `MacGrid::new(domain, &params, nu)`, optionally
+/// [`MacGrid::mark_solid`] per obstacle, markers from [`MacGrid::seed_markers`]; then per step
+/// `dt = min(grid.stable_dt(), …)`, `grid.step(dt, gravity)`, `grid.advect_markers(&mut x, dt)`.
+/// Mixed model: [`MacGrid::set_prescribed_row`] once (or when the interface moves), and before
+/// every step [`MacGrid::fill_prescribed`] from the SPH nodes (eq. 9); sample
+/// [`MacGrid::velocity_at`] before and after the step for eq. 10.
 pub struct MacGrid {
     pub(crate) n: [usize; 3],
     pub(crate) s: [usize; 3],
@@ -183,6 +189,22 @@ pub struct MacGrid {
     steps: u64,
 }
 
+impl fmt::Debug for MacGrid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let count = |k: CellKind| self.kind.iter().filter(|&&c| c == k).count();
+        f.debug_struct("MacGrid")
+            .field("dims", &self.n)
+            .field("cell_size", &self.h)
+            .field("origin", &self.origin)
+            .field("nu", &self.nu)
+            .field("fluid_cells", &count(CellKind::Fluid))
+            .field("prescribed_cells", &count(CellKind::Prescribed))
+            .field("time", &self.time)
+            .field("steps", &self.steps)
+            .finish_non_exhaustive()
+    }
+}
+
 impl MacGrid {
     /// A grid filling `domain` with cubic cells of `params.cell_size` (default: the domain's
     /// shortest side / 32), all fluid inside solid walls, at rest, `p = 0`. `nu` is the kinematic
@@ -194,7 +216,7 @@ impl MacGrid {
     pub fn new(domain: Aabb, params: &MacParams, nu: f64) -> Result<Self, MacError> {
         params.validate()?;
         let size = domain.size().as_dvec3();
-        if !(size.min_element() > 0.0) || !size.is_finite() {
+        if !size.is_finite() || size.min_element() <= 0.0 {
             return Err(MacError::Grid(format!(
                 "the domain must have a positive size, got {size}"
             )));
@@ -206,7 +228,8 @@ impl MacGrid {
     }
 
     /// A grid of `dims` interior cells of edge `h` (m) whose lower corner is `origin`;
-    /// `params.cell_size` is ignored.
+    /// `params.cell_size` is ignored. Memory: about 130 bytes per cell with the multigrid solver
+    /// (128³: ~280 MB).
     pub fn with_dims(
         origin: DVec3,
         h: f64,
@@ -231,9 +254,10 @@ impl MacGrid {
             )));
         }
         let cells: u128 = dims.iter().map(|&d| d as u128 + 2).product();
-        if cells > (1u128 << 28) {
+        if cells > (1u128 << 27) {
             return Err(MacError::Grid(format!(
-                "{}×{}×{} cells is too many (at most 2^28 with ghosts); enlarge cell_size",
+                "{}×{}×{} cells is too many (at most 2^27 with ghosts, ~130 bytes each); \
+                 enlarge cell_size",
                 dims[0], dims[1], dims[2]
             )));
         }
@@ -349,7 +373,7 @@ impl MacGrid {
         let r = (x - self.origin) / self.h;
         let mut c = [0usize; 3];
         for a in 0..3 {
-            if !(r[a] >= 0.0) {
+            if r[a].is_nan() || r[a] < 0.0 {
                 return None;
             }
             let i = r[a].floor() as usize + 1;
@@ -663,8 +687,8 @@ impl MacGrid {
             .collect_into_vec(&mut self.poisson.slab_acc);
         let div_l2 = self.poisson.slab_acc.iter().sum::<f64>().sqrt();
         for c in &self.prescribed {
-            for a in 0..3 {
-                for nb in [c.n - s[a], c.n + s[a]] {
+            for sa in s {
+                for nb in [c.n - sa, c.n + sa] {
                     if self.poisson.sys.diag[nb] != 0 {
                         self.poisson.b[nb] += c.p;
                     }
@@ -674,7 +698,7 @@ impl MacGrid {
         div_l2
     }
 
-    fn solve_pressure(&mut self) -> SolveReport {
+    fn solve_pressure(&mut self) -> poisson::SolveReport {
         // The unknowns live in `p`: zero outside the system for the solvers' stencils.
         let diag = &self.poisson.sys.diag;
         self.p

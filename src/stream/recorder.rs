@@ -1,0 +1,1068 @@
+//! The Rerun observer: the simulation thread copies each snapshot into an owned message and
+//! hands it over a bounded channel to a recorder thread, which owns the `RecordingStream`,
+//! builds the archetypes and logs them.
+//!
+//! Two channels run side by side: one for frames (bounded by [`RecorderOptions::queue_frames`],
+//! where the policy applies) and one for metric rows and log lines (bounded by
+//! [`RecorderOptions::event_capacity`]). With [`StreamPolicy::Block`] a full channel makes the
+//! simulation wait, so every frame and row is recorded. With [`StreamPolicy::DropOldest`] the
+//! simulation never waits: a full frame queue loses its oldest frame, and — only if the recorder
+//! has been stuck long enough to fill the much larger event queue — the oldest event too. Both
+//! are counted, logged into the recording as warnings and reported by [`RerunObserver::stats`]
+//! and at [`Observer::finish`].
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context as _};
+use crossbeam_channel::{bounded, never, select, Receiver, Sender, TryRecvError, TrySendError};
+use rerun::external::arrow::array::{Float32Array, UInt32Array};
+use rerun::RecordingStream;
+
+use super::layout::{self, TIMELINE_SIM_TIME, TIMELINE_STEP};
+use crate::observe::{Frame, Layers, LogLevel, MetricsRow, Observer, RunInfo};
+use crate::particles::ParticleClass;
+
+/// What happens when the recorder falls behind the simulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StreamPolicy {
+    /// The simulation waits for the recorder: every frame is recorded (default with `--save`).
+    Block,
+    /// The simulation never waits: when the queue is full the oldest queued frame is dropped
+    /// (default for live viewing).
+    DropOldest,
+}
+
+/// How the class point clouds are coloured.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum ColorBy {
+    /// A fixed colour per class, from the annotation context (the legend names them).
+    #[default]
+    Class,
+    /// Speed through a viridis colour map (its top is logged at `stream/speed_max`).
+    Speed,
+}
+
+/// Everything the recorder needs to know besides the stream itself.
+#[derive(Clone, Debug)]
+pub struct RecorderOptions {
+    pub policy: StreamPolicy,
+    /// Frames that may wait in the queue.
+    pub queue_frames: usize,
+    /// Metric rows and log lines that may wait in their queue.
+    pub event_capacity: usize,
+    /// Log `fluid/velocity` arrows.
+    pub arrows: bool,
+    /// Draw an arrow for every `arrow_stride`-th particle.
+    pub arrow_stride: usize,
+    /// At most this many arrows a frame (the stride grows to fit); 0 = no limit.
+    pub arrow_limit: usize,
+    /// Arrow length per unit velocity, seconds (length = speed × scale).
+    pub arrow_scale: f32,
+    pub color_by: ColorBy,
+    /// Top of the speed colour map, m/s; `None` = the largest speed seen so far.
+    pub speed_max: Option<f32>,
+    /// Attach each particle's index (and speed, when velocities are sent) to its point, so the
+    /// viewer shows them on hover/selection.
+    pub point_details: bool,
+    /// Log every `mac_stride`-th MAC marker only (the deep markers are many and rarely
+    /// looked at one by one).
+    pub mac_stride: usize,
+    /// Log `sets/<name>` layers.
+    pub show_sets: bool,
+    /// Length of a force arrow per unit acceleration, s² (length = |a| × scale).
+    pub force_scale: f32,
+    /// Keep the stream (and any server) alive this long after the run ends.
+    pub linger: Duration,
+    /// Longest [`Observer::finish`] waits for the recorder to drain and finalise.
+    pub finish_timeout: Duration,
+}
+
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        Self {
+            policy: StreamPolicy::Block,
+            queue_frames: 4,
+            event_capacity: 1 << 16,
+            arrows: true,
+            arrow_stride: 1,
+            arrow_limit: 20_000,
+            arrow_scale: 0.02,
+            color_by: ColorBy::Class,
+            speed_max: None,
+            point_details: false,
+            mac_stride: 1,
+            show_sets: false,
+            force_scale: 0.02,
+            linger: Duration::ZERO,
+            finish_timeout: Duration::from_secs(120),
+        }
+    }
+}
+
+impl RecorderOptions {
+    /// Whether frames must carry velocities.
+    pub fn needs_velocities(&self) -> bool {
+        self.arrows || self.color_by == ColorBy::Speed
+    }
+}
+
+/// Counts of what went through the observer.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StreamStats {
+    /// Frames handed to the observer.
+    pub frames_sent: u64,
+    /// Frames logged into the recording.
+    pub frames_recorded: u64,
+    /// Frames the drop-oldest policy discarded.
+    pub frames_dropped: u64,
+    /// Metric rows handed to the observer.
+    pub rows_sent: u64,
+    /// Metric rows logged into the recording.
+    pub rows_recorded: u64,
+    /// Log lines logged into the recording.
+    pub log_lines: u64,
+    /// Metric rows and log lines discarded because their queue was full (drop-oldest only).
+    pub events_dropped: u64,
+}
+
+#[derive(Default)]
+struct Counters {
+    frames_sent: AtomicU64,
+    frames_recorded: AtomicU64,
+    frames_dropped: AtomicU64,
+    rows_sent: AtomicU64,
+    rows_recorded: AtomicU64,
+    log_lines: AtomicU64,
+    events_dropped: AtomicU64,
+}
+
+impl Counters {
+    fn snapshot(&self) -> StreamStats {
+        let g = |a: &AtomicU64| a.load(Ordering::Relaxed);
+        StreamStats {
+            frames_sent: g(&self.frames_sent),
+            frames_recorded: g(&self.frames_recorded),
+            frames_dropped: g(&self.frames_dropped),
+            rows_sent: g(&self.rows_sent),
+            rows_recorded: g(&self.rows_recorded),
+            log_lines: g(&self.log_lines),
+            events_dropped: g(&self.events_dropped),
+        }
+    }
+}
+
+#[derive(Default)]
+struct Gate {
+    paused: Mutex<bool>,
+    cv: Condvar,
+}
+
+impl Gate {
+    fn set(&self, paused: bool) {
+        *self.paused.lock().unwrap_or_else(|e| e.into_inner()) = paused;
+        self.cv.notify_all();
+    }
+    fn wait(&self) {
+        let mut g = self.paused.lock().unwrap_or_else(|e| e.into_inner());
+        while *g {
+            g = self.cv.wait(g).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+}
+
+/// Holds the recorder thread between messages (a paused viewer, or a test of the policies).
+/// While paused the queues fill; the policy decides what the simulation does then.
+#[derive(Clone)]
+pub struct PauseHandle(Arc<Gate>);
+
+impl PauseHandle {
+    pub fn pause(&self) {
+        self.0.set(true);
+    }
+    pub fn resume(&self) {
+        self.0.set(false);
+    }
+}
+
+/// An owned frame snapshot, as the recorder needs it.
+#[derive(Default)]
+struct FrameMsg {
+    step: u64,
+    time: f64,
+    positions: Vec<[f32; 3]>,
+    velocities: Vec<[f32; 3]>,
+    classes: Vec<ParticleClass>,
+    set_bits: Vec<u64>,
+    layers: Option<Layers>,
+    forces: Vec<(String, [f32; 3], [f32; 3])>,
+}
+
+impl FrameMsg {
+    /// Copies what the recorder will use, reusing this message's buffers.
+    fn fill(&mut self, f: &Frame, velocities: bool, sets: bool) {
+        self.step = f.step;
+        self.time = f.time;
+        copy_into(&mut self.positions, &f.positions);
+        copy_into(&mut self.classes, &f.classes);
+        if velocities {
+            copy_into(&mut self.velocities, &f.velocities);
+        } else {
+            self.velocities.clear();
+        }
+        if sets {
+            copy_into(&mut self.set_bits, &f.set_bits);
+        } else {
+            self.set_bits.clear();
+        }
+        self.layers = f.layers;
+        self.forces.clone_from(&f.forces);
+    }
+}
+
+fn copy_into<T: Copy>(dst: &mut Vec<T>, src: &[T]) {
+    dst.clear();
+    dst.extend_from_slice(src);
+}
+
+enum Event {
+    Metrics(MetricsRow),
+    Log {
+        step: u64,
+        time: f64,
+        level: LogLevel,
+        text: String,
+    },
+}
+
+/// Streams a run into Rerun. See the module documentation for the threading and the policies,
+/// and [`super::layout`] for the entity layout.
+pub struct RerunObserver {
+    opts: RecorderOptions,
+    rec: Option<RecordingStream>,
+    frame_tx: Option<Sender<FrameMsg>>,
+    /// A second receiver for the frame queue, used by drop-oldest to pop the oldest frame.
+    frame_rx: Option<Receiver<FrameMsg>>,
+    event_tx: Option<Sender<Event>>,
+    event_rx: Option<Receiver<Event>>,
+    recycle_tx: Option<Sender<FrameMsg>>,
+    recycle_rx: Receiver<FrameMsg>,
+    thread: Option<JoinHandle<anyhow::Result<()>>>,
+    counters: Arc<Counters>,
+    gate: Arc<Gate>,
+    keep_alive: Vec<Box<dyn Send>>,
+    finished: bool,
+}
+
+impl RerunObserver {
+    /// An observer logging into `rec` (any sink: a file, a server, memory).
+    pub fn new(rec: RecordingStream, opts: RecorderOptions) -> Self {
+        let (frame_tx, frame_rx) = bounded(opts.queue_frames.max(1));
+        let (event_tx, event_rx) = bounded(opts.event_capacity.max(16));
+        let (recycle_tx, recycle_rx) = bounded(opts.queue_frames.max(1) + 2);
+        // The default timelines would add a wall-clock column to every row; a recording is
+        // navigated by `step` and `sim_time` only.
+        rec.set_log_time_enabled(false);
+        rec.set_log_tick_enabled(false);
+        Self {
+            opts,
+            rec: Some(rec),
+            frame_tx: Some(frame_tx),
+            frame_rx: Some(frame_rx),
+            event_tx: Some(event_tx),
+            event_rx: Some(event_rx),
+            recycle_tx: Some(recycle_tx),
+            recycle_rx,
+            thread: None,
+            counters: Arc::default(),
+            gate: Arc::default(),
+            keep_alive: Vec::new(),
+            finished: false,
+        }
+    }
+
+    /// Keeps `thing` (e.g. a web-viewer server) alive until the observer has finished.
+    pub fn keep_alive(&mut self, thing: Box<dyn Send>) {
+        self.keep_alive.push(thing);
+    }
+
+    pub fn options(&self) -> &RecorderOptions {
+        &self.opts
+    }
+
+    /// Counts so far (final after [`Observer::finish`]).
+    pub fn stats(&self) -> StreamStats {
+        self.counters.snapshot()
+    }
+
+    /// A handle that pauses and resumes the recorder thread.
+    pub fn pause_handle(&self) -> PauseHandle {
+        PauseHandle(self.gate.clone())
+    }
+
+    /// The recorder's error, if it stopped before being asked to.
+    fn check_recorder(&mut self) -> anyhow::Result<()> {
+        if self.thread.as_ref().is_some_and(|t| t.is_finished()) {
+            let t = self.thread.take().expect("checked");
+            self.finished = true;
+            return match t.join() {
+                Ok(Ok(())) => Err(anyhow!("the Rerun recorder stopped early")),
+                Ok(Err(e)) => Err(e.context("the Rerun recorder stopped")),
+                Err(_) => Err(anyhow!("the Rerun recorder panicked")),
+            };
+        }
+        Ok(())
+    }
+
+    fn send_event(&mut self, ev: Event) -> anyhow::Result<()> {
+        let Some(tx) = self.event_tx.as_ref() else {
+            bail!("the Rerun observer has finished");
+        };
+        if self.thread.is_none() {
+            // Before `begin` nobody drains the queue: never wait.
+            if tx.try_send(ev).is_err() {
+                self.counters.events_dropped.fetch_add(1, Ordering::Relaxed);
+            }
+            return Ok(());
+        }
+        match self.opts.policy {
+            StreamPolicy::Block => tx
+                .send(ev)
+                .map_err(|_| anyhow!("the Rerun recorder has stopped")),
+            StreamPolicy::DropOldest => {
+                let rx = self.event_rx.as_ref().expect("kept until finish");
+                let mut ev = ev;
+                loop {
+                    match tx.try_send(ev) {
+                        Ok(()) => return Ok(()),
+                        Err(TrySendError::Full(back)) => {
+                            ev = back;
+                            if rx.try_recv().is_ok() {
+                                self.counters.events_dropped.fetch_add(1, Ordering::Relaxed);
+                            }
+                        }
+                        Err(TrySendError::Disconnected(_)) => {
+                            bail!("the Rerun recorder has stopped")
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn join_recorder(&mut self) -> anyhow::Result<()> {
+        let Some(t) = self.thread.take() else {
+            return Ok(());
+        };
+        let deadline = Instant::now() + self.opts.finish_timeout + self.opts.linger;
+        while !t.is_finished() {
+            if Instant::now() > deadline {
+                // Leave the thread behind; it ends with the process.
+                bail!(
+                    "the Rerun recorder did not finish within {:.0} s; the recording may be \
+                     incomplete",
+                    (self.opts.finish_timeout + self.opts.linger).as_secs_f64()
+                );
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        match t.join() {
+            Ok(r) => r,
+            Err(_) => Err(anyhow!("the Rerun recorder panicked")),
+        }
+    }
+}
+
+impl Observer for RerunObserver {
+    fn begin(&mut self, info: &RunInfo) -> anyhow::Result<()> {
+        if self.thread.is_some() || self.finished {
+            bail!("the Rerun observer was already started");
+        }
+        let rec = self
+            .rec
+            .take()
+            .ok_or_else(|| anyhow!("the Rerun observer has no stream"))?;
+        let frames = self.frame_rx.clone().expect("kept until finish");
+        let events = self.event_rx.clone().expect("kept until finish");
+        let recycle = self.recycle_tx.take().expect("taken once");
+        let recorder = Recorder::new(rec, info.clone(), self.opts.clone(), self.counters.clone());
+        let gate = self.gate.clone();
+        let handle = std::thread::Builder::new()
+            .name("macsph-recorder".into())
+            .spawn(move || recorder.run(frames, events, recycle, gate))
+            .context("cannot start the Rerun recorder thread")?;
+        self.thread = Some(handle);
+        if self.opts.policy == StreamPolicy::Block {
+            // A blocking sender must see the channel close if the recorder dies, so the
+            // observer keeps no receiver of its own.
+            self.frame_rx = None;
+            self.event_rx = None;
+        }
+        Ok(())
+    }
+
+    fn wants_velocities(&self) -> bool {
+        self.opts.needs_velocities()
+    }
+
+    fn wants_frames(&self) -> bool {
+        true
+    }
+
+    fn wants_metrics(&self) -> bool {
+        true
+    }
+
+    fn frame(&mut self, frame: &Frame) -> anyhow::Result<()> {
+        if self.thread.is_none() {
+            self.check_recorder()?;
+            bail!("Observer::frame called before Observer::begin (or after finish)");
+        }
+        self.check_recorder()?;
+        let mut msg = self.recycle_rx.try_recv().unwrap_or_default();
+        msg.fill(frame, self.opts.needs_velocities(), self.opts.show_sets);
+        self.counters.frames_sent.fetch_add(1, Ordering::Relaxed);
+        let tx = self.frame_tx.as_ref().expect("kept until finish");
+        match self.opts.policy {
+            StreamPolicy::Block => tx
+                .send(msg)
+                .map_err(|_| anyhow!("the Rerun recorder has stopped")),
+            StreamPolicy::DropOldest => {
+                let rx = self.frame_rx.as_ref().expect("kept until finish");
+                loop {
+                    match tx.try_send(msg) {
+                        Ok(()) => return Ok(()),
+                        Err(TrySendError::Full(back)) => {
+                            msg = back;
+                            if rx.try_recv().is_ok() {
+                                self.counters.frames_dropped.fetch_add(1, Ordering::Relaxed);
+                            }
+                        }
+                        Err(TrySendError::Disconnected(_)) => {
+                            bail!("the Rerun recorder has stopped")
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn metrics(&mut self, row: &MetricsRow) -> anyhow::Result<()> {
+        self.check_recorder()?;
+        self.counters.rows_sent.fetch_add(1, Ordering::Relaxed);
+        self.send_event(Event::Metrics(row.clone()))
+    }
+
+    fn log(&mut self, step: u64, time: f64, level: LogLevel, text: &str) {
+        if self.finished {
+            return;
+        }
+        let _ = self.send_event(Event::Log {
+            step,
+            time,
+            level,
+            text: text.to_owned(),
+        });
+    }
+
+    fn finish(&mut self) -> anyhow::Result<()> {
+        if self.finished {
+            return Ok(());
+        }
+        if self.thread.is_none() && self.rec.is_some() {
+            // Never begun: still drain what was queued and finalise the outputs.
+            self.begin(&RunInfo::default())?;
+        }
+        self.finished = true;
+        self.gate.set(false);
+        self.frame_tx = None;
+        self.event_tx = None;
+        self.frame_rx = None;
+        self.event_rx = None;
+        let result = self.join_recorder();
+        self.keep_alive.clear();
+        let s = self.stats();
+        if s.frames_dropped > 0 || s.events_dropped > 0 {
+            eprintln!(
+                "stream: the recorder fell behind: dropped {} of {} frames and {} metric rows \
+                 or log lines (policy drop-oldest)",
+                s.frames_dropped, s.frames_sent, s.events_dropped
+            );
+        }
+        result
+    }
+}
+
+impl Drop for RerunObserver {
+    fn drop(&mut self) {
+        if !self.finished {
+            if let Err(e) = self.finish() {
+                eprintln!("stream: {e:#}");
+            }
+        }
+    }
+}
+
+/// The recorder thread's state.
+struct Recorder {
+    rec: RecordingStream,
+    info: RunInfo,
+    opts: RecorderOptions,
+    counters: Arc<Counters>,
+    metric_paths: Vec<rerun::EntityPath>,
+    set_paths: Vec<rerun::EntityPath>,
+    pending_rows: Vec<MetricsRow>,
+    speed_max: f32,
+    layers_shown: bool,
+    forces_shown: bool,
+    reported_drops: u64,
+    last_drop_warning: Option<Instant>,
+    last_step: u64,
+    last_time: f64,
+}
+
+/// Metric rows are sent in columns of up to this many rows.
+const ROWS_PER_BATCH: usize = 256;
+/// Pending metric rows are sent at least this often, for live viewers.
+const ROW_FLUSH_INTERVAL: Duration = Duration::from_millis(200);
+/// At most one drop warning into the recording per this interval.
+const DROP_WARNING_INTERVAL: Duration = Duration::from_secs(2);
+
+type RecResult<T = ()> = Result<T, rerun::RecordingStreamError>;
+
+impl Recorder {
+    fn new(
+        rec: RecordingStream,
+        info: RunInfo,
+        opts: RecorderOptions,
+        counters: Arc<Counters>,
+    ) -> Self {
+        let metric_paths = info
+            .metric_names
+            .iter()
+            .map(|n| layout::metric_path(n))
+            .collect();
+        let set_paths = info.sets.iter().map(|n| layout::set_path(n)).collect();
+        Self {
+            rec,
+            info,
+            opts,
+            counters,
+            metric_paths,
+            set_paths,
+            pending_rows: Vec::new(),
+            speed_max: 0.0,
+            layers_shown: false,
+            forces_shown: false,
+            reported_drops: 0,
+            last_drop_warning: None,
+            last_step: 0,
+            last_time: 0.0,
+        }
+    }
+
+    fn run(
+        mut self,
+        frames: Receiver<FrameMsg>,
+        events: Receiver<Event>,
+        recycle: Sender<FrameMsg>,
+        gate: Arc<Gate>,
+    ) -> anyhow::Result<()> {
+        let result = self.run_loop(frames, events, recycle, gate);
+        let closing = self.close();
+        result?;
+        closing
+    }
+
+    fn run_loop(
+        &mut self,
+        frames: Receiver<FrameMsg>,
+        events: Receiver<Event>,
+        recycle: Sender<FrameMsg>,
+        gate: Arc<Gate>,
+    ) -> anyhow::Result<()> {
+        self.log_static_scene()
+            .context("logging the static scene")?;
+        let closed_frames = never::<FrameMsg>();
+        let closed_events = never::<Event>();
+        let mut frames_open = true;
+        let mut events_open = true;
+        let mut last_flush = Instant::now();
+        loop {
+            gate.wait();
+            // Events first: they are small, and log lines read best next to their frame.
+            loop {
+                match events.try_recv() {
+                    Ok(ev) => self.event(ev)?,
+                    Err(TryRecvError::Empty) => break,
+                    Err(TryRecvError::Disconnected) => {
+                        events_open = false;
+                        break;
+                    }
+                }
+            }
+            if !frames_open && !events_open {
+                break;
+            }
+            if last_flush.elapsed() >= ROW_FLUSH_INTERVAL {
+                self.flush_rows()?;
+                last_flush = Instant::now();
+            }
+            let fr = if frames_open { &frames } else { &closed_frames };
+            let er = if events_open { &events } else { &closed_events };
+            select! {
+                recv(fr) -> msg => match msg {
+                    Ok(f) => {
+                        self.frame(&f)?;
+                        let _ = recycle.try_send(f);
+                    }
+                    Err(_) => frames_open = false,
+                },
+                recv(er) -> msg => match msg {
+                    Ok(ev) => self.event(ev)?,
+                    Err(_) => events_open = false,
+                },
+                default(ROW_FLUSH_INTERVAL) => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// Sends what is pending, notes any drops, and finalises the stream (the `.rrd` footer is
+    /// written when the last handle to the stream goes).
+    fn close(mut self) -> anyhow::Result<()> {
+        let rows = self.flush_rows();
+        self.report_drops(true);
+        if !self.opts.linger.is_zero() {
+            std::thread::sleep(self.opts.linger);
+        }
+        if let Err(e) = self.rec.flush_with_timeout(self.opts.finish_timeout) {
+            eprintln!("stream: flushing the recording: {e}");
+        }
+        drop(self.rec);
+        rows.map_err(Into::into)
+    }
+
+    fn set_time(&mut self, step: u64, time: f64) {
+        self.rec.set_time_sequence(TIMELINE_STEP, step as i64);
+        self.rec.set_duration_secs(TIMELINE_SIM_TIME, time);
+        self.last_step = self.last_step.max(step);
+        if time > self.last_time {
+            self.last_time = time;
+        }
+    }
+
+    fn log_static_scene(&mut self) -> RecResult {
+        let info = &self.info;
+        let rec = &self.rec;
+        if !info.scene_name.is_empty() {
+            rec.send_recording_name(info.scene_name.clone())?;
+        }
+        rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
+        rec.log_static(layout::FLUID, &layout::annotation_context())?;
+        let r = info.particle_radius;
+        for c in ParticleClass::ALL {
+            let mut p = rerun::Points3D::update_fields().with_class_ids([layout::class_id(c)]);
+            if r > 0.0 {
+                p = p.with_radii([r]);
+            }
+            rec.log_static(layout::class_path(c), &p)?;
+        }
+        if self.opts.arrows && r > 0.0 {
+            rec.log_static(
+                layout::VELOCITY,
+                &rerun::Arrows3D::update_fields().with_radii([0.25 * r]),
+            )?;
+        }
+        let size = info.container.size();
+        if size.cmpgt(glam::Vec3::ZERO).all() {
+            rec.log_static(
+                layout::CONTAINER,
+                &layout::boxes(&[info.container])
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(200, 200, 200, 255)])
+                    .with_fill_mode(rerun::FillMode::MajorWireframe)
+                    .with_labels(["container"])
+                    .with_show_labels(false),
+            )?;
+        }
+        if !info.solids.is_empty() {
+            rec.log_static(
+                layout::SOLIDS,
+                &layout::boxes(&info.solids)
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(140, 140, 150, 255)])
+                    .with_fill_mode(rerun::FillMode::Solid),
+            )?;
+        }
+        rec.log_static(
+            layout::SCENE_FILE,
+            &rerun::TextDocument::new(info.scene_text.clone())
+                .with_media_type(rerun::MediaType::plain_text()),
+        )?;
+        rec.log_static(
+            layout::STAGES,
+            &rerun::TextDocument::new(info.stages.join("\n"))
+                .with_media_type(rerun::MediaType::plain_text()),
+        )?;
+        rec.log_static(
+            layout::EFFECTS,
+            &rerun::TextDocument::new(info.effects.join("\n"))
+                .with_media_type(rerun::MediaType::plain_text()),
+        )?;
+        rec.log_static(
+            layout::SUMMARY,
+            &rerun::TextDocument::from_markdown(layout::summary_markdown(info)),
+        )?;
+        if self.opts.show_sets {
+            for (k, path) in self.set_paths.iter().enumerate() {
+                let c = layout::set_color(k);
+                let mut p = rerun::Points3D::update_fields()
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])]);
+                if r > 0.0 {
+                    p = p.with_radii([1.15 * r]);
+                }
+                rec.log_static(path.clone(), &p)?;
+            }
+        }
+        layout::blueprint(info, self.opts.show_sets && !info.sets.is_empty()).send(
+            rec,
+            rerun::blueprint::BlueprintActivation {
+                make_active: true,
+                make_default: true,
+            },
+        )?;
+        Ok(())
+    }
+
+    fn event(&mut self, ev: Event) -> RecResult {
+        match ev {
+            Event::Metrics(row) => {
+                self.pending_rows.push(row);
+                if self.pending_rows.len() >= ROWS_PER_BATCH {
+                    self.flush_rows()?;
+                }
+            }
+            Event::Log {
+                step,
+                time,
+                level,
+                text,
+            } => {
+                self.set_time(step, time);
+                let level = match level {
+                    LogLevel::Info => rerun::TextLogLevel::INFO,
+                    LogLevel::Warn => rerun::TextLogLevel::WARN,
+                    LogLevel::Error => rerun::TextLogLevel::ERROR,
+                };
+                self.rec
+                    .log(layout::LOG, &rerun::TextLog::new(text).with_level(level))?;
+                self.counters.log_lines.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        Ok(())
+    }
+
+    /// Sends the pending metric rows as one column per metric (non-finite values are left out).
+    fn flush_rows(&mut self) -> RecResult {
+        if self.pending_rows.is_empty() {
+            return Ok(());
+        }
+        let rows = std::mem::take(&mut self.pending_rows);
+        let mut steps = Vec::with_capacity(rows.len());
+        let mut times = Vec::with_capacity(rows.len());
+        let mut values = Vec::with_capacity(rows.len());
+        for (k, path) in self.metric_paths.iter().enumerate() {
+            steps.clear();
+            times.clear();
+            values.clear();
+            for row in &rows {
+                if let Some(&v) = row.values.get(k) {
+                    if v.is_finite() {
+                        steps.push(row.step as i64);
+                        times.push(row.time);
+                        values.push(v);
+                    }
+                }
+            }
+            if values.is_empty() {
+                continue;
+            }
+            self.rec.send_columns(
+                path.clone(),
+                [
+                    rerun::TimeColumn::new_sequence(TIMELINE_STEP, steps.iter().copied()),
+                    rerun::TimeColumn::new_duration_secs(TIMELINE_SIM_TIME, times.iter().copied()),
+                ],
+                rerun::Scalars::new(values.iter().copied()).columns_of_unit_batches()?,
+            )?;
+        }
+        if let Some(last) = rows.last() {
+            self.last_step = self.last_step.max(last.step);
+            if last.time > self.last_time {
+                self.last_time = last.time;
+            }
+        }
+        self.counters
+            .rows_recorded
+            .fetch_add(rows.len() as u64, Ordering::Relaxed);
+        // Keep the allocation.
+        let mut rows = rows;
+        rows.clear();
+        self.pending_rows = rows;
+        Ok(())
+    }
+
+    /// Logs the drop count (scalar every frame under drop-oldest; a warning at most every few
+    /// seconds, and always at the end when anything was dropped).
+    fn report_drops(&mut self, at_end: bool) {
+        let frames = self.counters.frames_dropped.load(Ordering::Relaxed);
+        let events = self.counters.events_dropped.load(Ordering::Relaxed);
+        let total = frames + events;
+        if self.opts.policy == StreamPolicy::DropOldest && !at_end {
+            let _ = self.rec.log(
+                layout::DROPPED_FRAMES,
+                &rerun::Scalars::single(frames as f64),
+            );
+        }
+        let due = at_end
+            || self
+                .last_drop_warning
+                .is_none_or(|t| t.elapsed() >= DROP_WARNING_INTERVAL);
+        if total > self.reported_drops && due {
+            if at_end {
+                let (s, t) = (self.last_step, self.last_time);
+                self.set_time(s, t);
+            }
+            let text = format!(
+                "stream: {frames} frames and {events} metric rows/log lines dropped so far \
+                 (the recorder fell behind; policy drop-oldest)"
+            );
+            let _ = self.rec.log(
+                layout::LOG,
+                &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::WARN),
+            );
+            self.reported_drops = total;
+            self.last_drop_warning = Some(Instant::now());
+        }
+    }
+
+    fn frame(&mut self, f: &FrameMsg) -> RecResult {
+        self.set_time(f.step, f.time);
+        // Metrics up to this frame go out with it.
+        self.flush_rows()?;
+
+        let n = f.positions.len();
+        let class_of = |i: usize| f.classes.get(i).copied().unwrap_or_default() as usize;
+        let mut counts = [0usize; 4];
+        for i in 0..n {
+            counts[class_of(i)] += 1;
+        }
+        let have_vel = f.velocities.len() == n && n > 0;
+        let speeds: Vec<f32> = if have_vel {
+            f.velocities
+                .iter()
+                .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let frame_max = speeds
+            .iter()
+            .copied()
+            .filter(|s| s.is_finite())
+            .fold(0.0f32, f32::max);
+        self.speed_max = self.speed_max.max(frame_max);
+        let vmax = self
+            .opts
+            .speed_max
+            .unwrap_or(self.speed_max)
+            .max(f32::MIN_POSITIVE);
+        let colour_by_speed = self.opts.color_by == ColorBy::Speed && have_vel;
+        let details = self.opts.point_details;
+
+        let mut flat: [Vec<f32>; 4] = std::array::from_fn(|k| Vec::with_capacity(3 * counts[k]));
+        let mut colours: [Vec<u32>; 4] = std::array::from_fn(|k| {
+            Vec::with_capacity(if colour_by_speed { counts[k] } else { 0 })
+        });
+        let mut index: [Vec<u32>; 4] =
+            std::array::from_fn(|k| Vec::with_capacity(if details { counts[k] } else { 0 }));
+        let mut speed: [Vec<f32>; 4] = std::array::from_fn(|k| {
+            Vec::with_capacity(if details && have_vel { counts[k] } else { 0 })
+        });
+        let mac = ParticleClass::Mac as usize;
+        let mac_stride = self.opts.mac_stride.max(1);
+        let mut mac_seen = 0usize;
+        for (i, p) in f.positions.iter().enumerate() {
+            let c = class_of(i);
+            if c == mac && mac_stride > 1 {
+                mac_seen += 1;
+                if !(mac_seen - 1).is_multiple_of(mac_stride) {
+                    continue;
+                }
+            }
+            flat[c].extend_from_slice(p);
+            if colour_by_speed {
+                colours[c].push(layout::pack_color(layout::viridis(speeds[i] / vmax)));
+            }
+            if details {
+                index[c].push(i as u32);
+                if have_vel {
+                    speed[c].push(speeds[i]);
+                }
+            }
+        }
+        for (k, class) in ParticleClass::ALL.into_iter().enumerate() {
+            let mut batches = vec![layout::vec3_batch(
+                std::mem::take(&mut flat[k]),
+                rerun::Points3D::descriptor_positions(),
+            )];
+            if colour_by_speed {
+                batches.push(layout::color_batch(
+                    std::mem::take(&mut colours[k]),
+                    rerun::Points3D::descriptor_colors(),
+                ));
+            }
+            if details {
+                let mut any = rerun::AnyValues::default().with_component_from_data(
+                    "index",
+                    Arc::new(UInt32Array::from(std::mem::take(&mut index[k]))),
+                );
+                if have_vel {
+                    any = any.with_component_from_data(
+                        "speed",
+                        Arc::new(Float32Array::from(std::mem::take(&mut speed[k]))),
+                    );
+                }
+                batches.extend(rerun::AsComponents::as_serialized_batches(&any));
+            }
+            self.rec.log(layout::class_path(class), &batches)?;
+        }
+        if colour_by_speed || (self.opts.arrows && have_vel) {
+            self.rec
+                .log(layout::SPEED_MAX, &rerun::Scalars::single(vmax as f64))?;
+        }
+
+        if self.opts.arrows && have_vel {
+            self.log_arrows(f, &speeds, vmax)?;
+        }
+        self.log_layers(f.layers)?;
+        if self.opts.show_sets && !self.set_paths.is_empty() && f.set_bits.len() == n {
+            self.log_sets(f)?;
+        }
+        self.log_forces(&f.forces)?;
+        self.report_drops(false);
+        self.counters
+            .frames_recorded
+            .fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    }
+
+    fn log_arrows(&mut self, f: &FrameMsg, speeds: &[f32], vmax: f32) -> RecResult {
+        let n = f.positions.len();
+        let mut stride = self.opts.arrow_stride.max(1);
+        if self.opts.arrow_limit > 0 {
+            stride = stride.max(n.div_ceil(self.opts.arrow_limit));
+        }
+        let m = n.div_ceil(stride);
+        let mut origins = Vec::with_capacity(3 * m);
+        let mut vectors = Vec::with_capacity(3 * m);
+        let mut colours = Vec::with_capacity(m);
+        let s = self.opts.arrow_scale;
+        for i in (0..n).step_by(stride) {
+            let v = f.velocities[i];
+            origins.extend_from_slice(&f.positions[i]);
+            vectors.extend_from_slice(&[v[0] * s, v[1] * s, v[2] * s]);
+            colours.push(layout::pack_color(layout::viridis(speeds[i] / vmax)));
+        }
+        let batches = vec![
+            layout::vec3_batch(vectors, rerun::Arrows3D::descriptor_vectors()),
+            layout::vec3_batch(origins, rerun::Arrows3D::descriptor_origins()),
+            layout::color_batch(colours, rerun::Arrows3D::descriptor_colors()),
+        ];
+        self.rec.log(layout::VELOCITY, &batches)
+    }
+
+    fn log_layers(&mut self, layers: Option<Layers>) -> RecResult {
+        let Some(l) = layers else {
+            if self.layers_shown {
+                self.rec.log(layout::INTERFACE, &rerun::Clear::flat())?;
+                self.rec.log(layout::GRID_BOUNDS, &rerun::Clear::flat())?;
+                self.layers_shown = false;
+            }
+            return Ok(());
+        };
+        let g = l.grid_bounds;
+        let c = g.center();
+        let half = 0.5 * g.size();
+        let thickness = (0.1 * self.info.particle_radius).max(1e-4);
+        let heights = [l.sph_mixa, l.mixa_mixb, l.mixb_mac];
+        let colours = layout::interface_colors();
+        self.rec.log(
+            layout::INTERFACE,
+            &rerun::Boxes3D::from_centers_and_half_sizes(
+                heights.map(|h| [c.x, h, c.z]),
+                heights.map(|_| [half.x, thickness, half.z]),
+            )
+            .with_colors(
+                colours.map(|k| rerun::Color::from_unmultiplied_rgba(k[0], k[1], k[2], k[3])),
+            )
+            .with_fill_mode(rerun::FillMode::Solid)
+            .with_labels(["l (SPH/MIXA)", "l-2h (MIXA/MIXB)", "l-4h (MIXB/MAC)"])
+            // Shown on hover; drawn, the three labels pile up in the middle of the view.
+            .with_show_labels(false),
+        )?;
+        self.rec.log(
+            layout::GRID_BOUNDS,
+            &layout::boxes(&[g])
+                .with_colors([rerun::Color::from_unmultiplied_rgba(120, 120, 120, 255)])
+                .with_fill_mode(rerun::FillMode::MajorWireframe),
+        )?;
+        self.layers_shown = true;
+        Ok(())
+    }
+
+    fn log_sets(&mut self, f: &FrameMsg) -> RecResult {
+        let k_max = self.set_paths.len().min(64);
+        let mut flat: Vec<Vec<f32>> = vec![Vec::new(); k_max];
+        for (p, &bits) in f.positions.iter().zip(&f.set_bits) {
+            let mut b = bits;
+            while b != 0 {
+                let k = b.trailing_zeros() as usize;
+                b &= b - 1;
+                if k < k_max {
+                    flat[k].extend_from_slice(p);
+                }
+            }
+        }
+        for (k, pts) in flat.into_iter().enumerate() {
+            let batch = layout::vec3_batch(pts, rerun::Points3D::descriptor_positions());
+            self.rec.log(self.set_paths[k].clone(), &batch)?;
+        }
+        Ok(())
+    }
+
+    fn log_forces(&mut self, forces: &[(String, [f32; 3], [f32; 3])]) -> RecResult {
+        if forces.is_empty() {
+            if self.forces_shown {
+                self.rec.log(layout::FORCES, &rerun::Clear::flat())?;
+                self.forces_shown = false;
+            }
+            return Ok(());
+        }
+        let s = self.opts.force_scale;
+        self.rec.log(
+            layout::FORCES,
+            &rerun::Arrows3D::from_vectors(
+                forces
+                    .iter()
+                    .map(|(_, _, a)| [a[0] * s, a[1] * s, a[2] * s]),
+            )
+            .with_origins(forces.iter().map(|(_, c, _)| *c))
+            .with_labels(forces.iter().map(|(n, _, _)| n.clone()))
+            .with_colors([rerun::Color::from_unmultiplied_rgba(255, 60, 60, 255)]),
+        )?;
+        self.forces_shown = true;
+        Ok(())
+    }
+}

@@ -1,0 +1,127 @@
+//! Synthetic run descriptions and frames, for the stream's tests and cost measurements (no
+//! World needed).
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::geometry::Aabb;
+use crate::observe::{Frame, Layers, MetricsRow, RunInfo};
+use crate::particles::ParticleClass;
+
+/// The metric columns of [`run_info`].
+pub const METRIC_NAMES: [&str; 8] = [
+    "dt",
+    "count_sph",
+    "count_mixa",
+    "count_mixb",
+    "count_mac",
+    "density_error_max",
+    "kinetic_energy",
+    "poisson_iterations",
+];
+
+/// A 1 m container with one solid, two particle sets and the metric columns above.
+pub fn run_info() -> RunInfo {
+    RunInfo {
+        scene_name: "synthetic".into(),
+        scene_text: "# synthetic scene\n[fluid]\nspacing = 0.02\n".into(),
+        mode: "mixed".into(),
+        container: Aabb::new(Vec3::ZERO, Vec3::ONE),
+        solids: vec![Aabb::new(
+            Vec3::new(0.4, 0.0, 0.4),
+            Vec3::new(0.6, 0.2, 0.6),
+        )],
+        particle_radius: 0.01,
+        sets: vec!["pool".into(), "cube".into()],
+        stages: vec!["classify: by height".into(), "mac: step".into()],
+        effects: vec!["gravity g = 9.81".into()],
+        metric_names: METRIC_NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .into(),
+        output_fps: 25.0,
+    }
+}
+
+/// The class of particle `i` of `n` in frame number `k`: the class bands move with `k`, so
+/// every frame has different counts per class.
+pub fn class_of(i: usize, n: usize, k: u64) -> ParticleClass {
+    let shift = (k as usize * 7) % n.max(1);
+    let j = (i + shift) % n.max(1);
+    match (4 * j) / n.max(1) {
+        0 => ParticleClass::Mac,
+        1 => ParticleClass::MixB,
+        2 => ParticleClass::MixA,
+        _ => ParticleClass::Sph,
+    }
+}
+
+/// Frame number `k` of `n` particles on a lattice, with velocities, sets, layers and a force.
+pub fn frame(k: u64, n: usize) -> Frame {
+    let side = (n as f64).cbrt().ceil().max(1.0) as usize;
+    let h = 0.9 / side as f32;
+    let mut positions = Vec::with_capacity(n);
+    let mut velocities = Vec::with_capacity(n);
+    let mut classes = Vec::with_capacity(n);
+    let mut set_bits = Vec::with_capacity(n);
+    let t = k as f32 * 0.04;
+    for i in 0..n {
+        let (x, y, z) = (i % side, (i / side) % side, i / (side * side));
+        let p = [
+            0.05 + h * x as f32,
+            0.05 + h * y as f32 + 0.01 * t.sin(),
+            0.05 + h * z as f32,
+        ];
+        positions.push(p);
+        velocities.push([0.1 * (i % 5) as f32, -0.2 * t, 0.05]);
+        classes.push(class_of(i, n, k));
+        set_bits.push(if i % 10 == 0 { 0b10 } else { 0b01 });
+    }
+    Frame {
+        step: 10 * k,
+        time: k as f64 * 0.04,
+        positions,
+        velocities,
+        classes,
+        set_bits,
+        layers: Some(Layers {
+            sph_mixa: 0.5,
+            mixa_mixb: 0.46,
+            mixb_mac: 0.42,
+            grid_bounds: Aabb::new(Vec3::ZERO, Vec3::new(1.0, 0.5, 1.0)),
+        }),
+        forces: vec![("cube".into(), [0.5, 0.7, 0.5], [0.0, 2.0, 0.0])],
+    }
+}
+
+/// A metrics row matching [`run_info`]'s columns and `frame`'s class counts.
+pub fn metrics_row(step: u64, time: f64, frame: &Frame) -> MetricsRow {
+    let mut counts = [0usize; 4];
+    for c in &frame.classes {
+        counts[*c as usize] += 1;
+    }
+    MetricsRow {
+        step,
+        time,
+        values: vec![
+            1e-3,
+            counts[0] as f64,
+            counts[1] as f64,
+            counts[2] as f64,
+            counts[3] as f64,
+            0.01 + 1e-4 * step as f64,
+            0.5 * time,
+            (step % 17) as f64,
+        ],
+    }
+}
+
+/// Convenience: an `Arc<[String]>` of names.
+pub fn names(list: &[&str]) -> Arc<[String]> {
+    list.iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .into()
+}

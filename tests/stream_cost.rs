@@ -1,0 +1,216 @@
+//! What recording costs at the paper's scale (~71k particles): the simulation thread's share
+//! (the snapshot copy and hand-over), the recorder's throughput, the `.rrd` bytes per frame and
+//! per particle, and the slow-down of a CPU-bound stand-in for the simulation when a frame is
+//! saved every few hundred milliseconds. Run with `--nocapture` to see the figures.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use macsph::observe::{Frame, NoopObserver, Observer};
+use macsph::stream::{self, testing, StreamArgs, StreamPolicy, Switch};
+use rayon::prelude::*;
+
+const N: usize = 71_000;
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("macsph-stream-cost-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// Jittered positions (a lattice compresses unrealistically well).
+fn realistic_frames(count: u64) -> Vec<Frame> {
+    (0..count)
+        .map(|k| {
+            let mut f = testing::frame(k, N);
+            let mut s = 0x9e37_79b9_u32.wrapping_mul(k as u32 + 1);
+            let mut rnd = || {
+                s ^= s << 13;
+                s ^= s >> 17;
+                s ^= s << 5;
+                (s as f32 / u32::MAX as f32 - 0.5) * 1e-3
+            };
+            for (p, v) in f.positions.iter_mut().zip(&mut f.velocities) {
+                for c in 0..3 {
+                    p[c] += rnd();
+                    v[c] += 100.0 * rnd();
+                }
+            }
+            f
+        })
+        .collect()
+}
+
+struct Run {
+    wall: Duration,
+    frame_calls: Duration,
+    worst_call: Duration,
+    bytes: u64,
+}
+
+fn save_run(args: &StreamArgs, frames: &[Frame]) -> Run {
+    let mut obs = stream::open(args).unwrap().unwrap();
+    obs.begin(&testing::run_info()).unwrap();
+    let t = Instant::now();
+    let mut calls = Duration::ZERO;
+    let mut worst = Duration::ZERO;
+    for f in frames {
+        let c = Instant::now();
+        obs.frame(f).unwrap();
+        let d = c.elapsed();
+        calls += d;
+        worst = worst.max(d);
+    }
+    obs.finish().unwrap();
+    let wall = t.elapsed();
+    let bytes = args
+        .save
+        .as_ref()
+        .map_or(0, |p| std::fs::metadata(p).unwrap().len());
+    Run {
+        wall,
+        frame_calls: calls,
+        worst_call: worst,
+        bytes,
+    }
+}
+
+#[test]
+fn recording_71k_particles_is_cheap() {
+    let frames = realistic_frames(24);
+    let nf = frames.len() as f64;
+
+    // The simulation thread's share with the recorder never in the way (drop-oldest, deep
+    // queue): the copy and the hand-over only.
+    let copy = save_run(
+        &StreamArgs {
+            save: Some(tmp("copy.rrd")),
+            stream_policy: Some(StreamPolicy::DropOldest),
+            stream_queue: 64,
+            ..StreamArgs::default()
+        },
+        &frames,
+    );
+    let per_call_ms = copy.frame_calls.as_secs_f64() * 1e3 / nf;
+    println!(
+        "sim-thread cost of frame(): {per_call_ms:.2} ms a frame on average, worst {:.2} ms",
+        copy.worst_call.as_secs_f64() * 1e3
+    );
+    assert!(
+        per_call_ms < 20.0,
+        "frame() costs {per_call_ms:.2} ms at 71k particles"
+    );
+
+    // Recorder throughput and file size, block policy (every frame written).
+    for (label, arrows) in [
+        ("with arrows (≤20k)", Switch::On),
+        ("without arrows", Switch::Off),
+    ] {
+        let path = tmp(&format!("size-{arrows:?}.rrd"));
+        let r = save_run(
+            &StreamArgs {
+                save: Some(path.clone()),
+                arrows,
+                ..StreamArgs::default()
+            },
+            &frames,
+        );
+        let fps = nf / r.wall.as_secs_f64();
+        let per_frame = r.bytes as f64 / nf;
+        println!(
+            "{label}: {fps:.1} frames/s = {:.1} M points/s end to end; {:.0} kB a frame, {:.2} \
+             bytes a particle",
+            fps * N as f64 / 1e6,
+            per_frame / 1e3,
+            per_frame / N as f64
+        );
+        let s = stream::decode_rrd(&path).unwrap();
+        assert_eq!(s.entity("fluid/sph").unwrap().frames("step"), frames.len());
+        assert!(per_frame / (N as f64) < 40.0, "{per_frame} bytes a frame");
+        assert!(fps > 2.0, "the recorder writes only {fps:.1} frames/s");
+    }
+}
+
+/// A CPU-bound stand-in for a step, on every core.
+fn busy_step(buf: &mut [f32]) -> f32 {
+    buf.par_iter_mut()
+        .map(|x| {
+            let mut y = *x;
+            for _ in 0..16 {
+                y = (y * 1.000_1 + 0.5).sin();
+            }
+            *x = y;
+            y
+        })
+        .sum()
+}
+
+fn simulate(obs: &mut dyn Observer, frames: &[Frame], steps_per_frame: usize) -> Duration {
+    let mut buf = vec![0.5f32; 1 << 18];
+    obs.begin(&testing::run_info()).unwrap();
+    let t = Instant::now();
+    let mut sink = 0.0;
+    for f in frames {
+        for _ in 0..steps_per_frame {
+            sink += busy_step(&mut buf);
+        }
+        obs.frame(f).unwrap();
+    }
+    obs.finish().unwrap();
+    assert!(sink.is_finite());
+    t.elapsed()
+}
+
+#[test]
+fn saving_slows_a_busy_simulation_little() {
+    let frames = realistic_frames(12);
+    // Calibrate: about 250 ms of work between frames.
+    let mut buf = vec![0.5f32; 1 << 18];
+    let t = Instant::now();
+    for _ in 0..5 {
+        busy_step(&mut buf);
+    }
+    let step = t.elapsed() / 5;
+    let steps = ((0.25 / step.as_secs_f64()).ceil() as usize).max(1);
+
+    let base = simulate(&mut NoopObserver, &frames, steps);
+    let mut saving = stream::open(&StreamArgs {
+        save: Some(tmp("busy.rrd")),
+        ..StreamArgs::default()
+    })
+    .unwrap()
+    .unwrap();
+    let saved = simulate(saving.as_mut(), &frames, steps);
+    let mut serving = stream::open(&StreamArgs {
+        serve: Some(format!(
+            "127.0.0.1:{}",
+            std::net::TcpListener::bind("127.0.0.1:0")
+                .unwrap()
+                .local_addr()
+                .unwrap()
+                .port()
+        )),
+        ..StreamArgs::default()
+    })
+    .unwrap()
+    .unwrap();
+    let served = simulate(serving.as_mut(), &frames, steps);
+    let slow = |d: Duration| 100.0 * (d.as_secs_f64() / base.as_secs_f64() - 1.0);
+    println!(
+        "{} frames of 71k particles, one every {:.0} ms of work: no sink {:.2} s, --save {:.2} s \
+         ({:+.1} %), --serve {:.2} s ({:+.1} %)",
+        frames.len(),
+        steps as f64 * step.as_secs_f64() * 1e3,
+        base.as_secs_f64(),
+        saved.as_secs_f64(),
+        slow(saved),
+        served.as_secs_f64(),
+        slow(served)
+    );
+    // The bar is 10 %; the assertion leaves room for a machine shared with other work.
+    assert!(
+        slow(saved) < 30.0,
+        "--save slowed the run by {:.1} %",
+        slow(saved)
+    );
+}
