@@ -126,9 +126,11 @@ pub struct MacStepStats {
     pub rhs_l2: f64,
     /// Largest face velocity component after the step, m/s.
     pub max_velocity: f64,
-    /// Wall-clock seconds spent in the momentum (F, G, H), Poisson and projection stages.
+    /// Wall-clock seconds in the momentum stage (prescribed values, γ, F, G, H).
     pub time_momentum: f64,
+    /// Wall-clock seconds in the Poisson stage (right-hand side and solve).
     pub time_poisson: f64,
+    /// Wall-clock seconds in the projection stage (velocity update, ghosts, divergence).
     pub time_projection: f64,
 }
 
