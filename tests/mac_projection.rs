@@ -180,7 +180,10 @@ fn sealed_pocket_is_a_group_of_its_own() {
             assert!(st.poisson_converged, "{solver:?} step {step}: {st:?}");
             assert!(st.max_divergence <= tol * st.rhs_l2 * (1.0 + 1e-6) + 1e-13);
             if step == 0 {
-                println!("{solver:?}: {} iterations with a sealed pocket", st.poisson_iterations);
+                println!(
+                    "{solver:?}: {} iterations with a sealed pocket",
+                    st.poisson_iterations
+                );
             }
         }
         let mut sum = 0.0;
