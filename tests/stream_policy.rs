@@ -177,7 +177,10 @@ fn arrow_stride_and_limit_thin_the_arrows() {
     assert_eq!(rows.len(), 2);
     for row in rows {
         assert_eq!(row.counts["index"], row.counts["Points3D:positions"]);
-        assert_eq!(row.counts["Points3D:colors"], row.counts["Points3D:positions"]);
+        assert_eq!(
+            row.counts["Points3D:colors"],
+            row.counts["Points3D:positions"]
+        );
     }
     // Every third MAC marker only.
     let f = testing::frame(1, 1000);

@@ -188,7 +188,7 @@ fn saved_recording_holds_frames_classes_metrics_and_static_scene() {
         );
     }
     for (k, c) in ParticleClass::ALL.into_iter().enumerate() {
-        let e = s.entity(&format!("metrics/count_{}", c.name())).unwrap();
+        let e = s.entity(&format!("metrics/n_{}", c.name())).unwrap();
         let mut by_step = std::collections::BTreeMap::new();
         for r in &e.rows {
             by_step.insert(r.times[layout::TIMELINE_STEP], r.scalars[0]);
@@ -307,4 +307,31 @@ fn finish_is_idempotent_and_bounded() {
         obs.frame(&testing::frame(1, 100)).is_err(),
         "no frames after finish"
     );
+}
+
+#[test]
+fn metric_rows_go_in_long_columns() {
+    // Every column is a chunk with ~1 kB of schema: a save-only run sends long columns.
+    let path = tmp("rows.rrd");
+    let mut obs = stream::open(&save_args(&path)).unwrap().unwrap();
+    obs.begin(&testing::run_info()).unwrap();
+    let f = testing::frame(0, 100);
+    for step in 0..3000u64 {
+        obs.metrics(&testing::metrics_row(step, step as f64 * 1e-4, &f))
+            .unwrap();
+        if step % 50 == 0 {
+            let mut g = f.clone();
+            g.step = step;
+            g.time = step as f64 * 1e-4;
+            obs.frame(&g).unwrap();
+        }
+    }
+    obs.finish().unwrap();
+    let s = decode_rrd(&path).unwrap();
+    let dt = s.entity("metrics/dt").unwrap();
+    assert_eq!(dt.frames(layout::TIMELINE_STEP), 3000);
+    assert!(dt.chunks <= 3, "{} chunks for 3000 rows", dt.chunks);
+    // 60 small frames of ~11 entities at ~1.1 kB of schema each, and the metrics on top.
+    let bytes = std::fs::metadata(&path).unwrap().len();
+    assert!(bytes < 60 * 16_000 + 100_000, "{bytes} bytes");
 }

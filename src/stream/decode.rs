@@ -34,6 +34,8 @@ pub struct EntitySummary {
     /// Distinct times per timeline.
     pub times: BTreeMap<String, BTreeSet<i64>>,
     pub rows: Vec<RowSummary>,
+    /// Chunks the entity's data came in (each carries ~1 kB of schema in the file).
+    pub chunks: usize,
 }
 
 impl EntitySummary {
@@ -183,6 +185,7 @@ fn add_chunk(out: &mut RrdSummary, chunk: &Chunk) {
         .entities
         .entry(path.trim_start_matches('/').to_owned())
         .or_default();
+    e.chunks += 1;
     let is_static = chunk.is_static();
     let n = chunk.num_rows();
     let timelines: Vec<(String, &[i64])> = chunk

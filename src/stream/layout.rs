@@ -269,8 +269,7 @@ fn metric_group(name: &str) -> &'static str {
         || n.starts_with("t_")
         || n.starts_with("stage")
         || n.ends_with("_ms")
-        || n.ends_with("_s")
-        || has("wall")
+        || n.ends_with("_seconds")
     {
         "stage times"
     } else if has("gauge") || has("height") || has("front") || has("level") {
@@ -376,6 +375,23 @@ mod tests {
         assert_eq!(metric_group("time_forces_ms"), "stage times");
         assert_eq!(metric_group("gauge_left"), "gauges and heights");
         assert_eq!(metric_group("something"), "other metrics");
+        // The run's own columns (src/metrics).
+        for (name, group) in [
+            ("dt", "time step"),
+            ("wall_ms", "stage times"),
+            ("n_sph", "particle classes"),
+            ("n_mac", "particle classes"),
+            ("max_density_error", "density error"),
+            ("mean_density_error", "density error"),
+            ("kinetic_energy", "energy"),
+            ("potential_energy", "energy"),
+            ("total_mass", "other metrics"),
+            ("wall_corrections", "other metrics"),
+            ("stage_forces_ms", "stage times"),
+            ("gauge_left", "gauges and heights"),
+        ] {
+            assert_eq!(metric_group(name), group, "{name}");
+        }
     }
 
     #[test]

@@ -273,6 +273,13 @@ impl StreamArgs {
             show_sets: self.show_sets,
             force_scale: self.force_scale,
             linger: Duration::from_secs_f64(self.linger),
+            // A file is read after the run: metric rows go in long columns. Viewers watching
+            // live get them every second.
+            live_flush: (self.serve.is_some()
+                || self.serve_web
+                || self.connect.is_some()
+                || self.spawn)
+                .then_some(Duration::from_secs(1)),
             ..RecorderOptions::default()
         })
     }

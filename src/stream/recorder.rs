@@ -74,6 +74,9 @@ pub struct RecorderOptions {
     pub show_sets: bool,
     /// Length of a force arrow per unit acceleration, s² (length = |a| × scale).
     pub force_scale: f32,
+    /// Send pending metric rows at least this often (for live viewers); `None` sends them in
+    /// columns of 1024 rows and at the end (smallest files).
+    pub live_flush: Option<Duration>,
     /// Keep the stream (and any server) alive this long after the run ends.
     pub linger: Duration,
     /// Longest [`Observer::finish`] waits for the recorder to drain and finalise.
@@ -96,6 +99,7 @@ impl Default for RecorderOptions {
             mac_stride: 1,
             show_sets: false,
             force_scale: 0.02,
+            live_flush: Some(Duration::from_secs(1)),
             linger: Duration::ZERO,
             finish_timeout: Duration::from_secs(120),
         }
@@ -523,10 +527,11 @@ struct Recorder {
     last_time: f64,
 }
 
-/// Metric rows are sent in columns of up to this many rows.
-const ROWS_PER_BATCH: usize = 256;
-/// Pending metric rows are sent at least this often, for live viewers.
-const ROW_FLUSH_INTERVAL: Duration = Duration::from_millis(200);
+/// Metric rows are sent in columns of up to this many rows. Every column is a chunk of its own
+/// with about 1 kB of schema, so short columns would make the metrics dominate the file.
+const ROWS_PER_BATCH: usize = 1024;
+/// How often the recorder wakes up when idle.
+const IDLE_TICK: Duration = Duration::from_millis(500);
 /// At most one drop warning into the recording per this interval.
 const DROP_WARNING_INTERVAL: Duration = Duration::from_secs(2);
 
@@ -606,7 +611,11 @@ impl Recorder {
             if !frames_open && !events_open {
                 break;
             }
-            if last_flush.elapsed() >= ROW_FLUSH_INTERVAL {
+            if self
+                .opts
+                .live_flush
+                .is_some_and(|every| last_flush.elapsed() >= every)
+            {
                 self.flush_rows()?;
                 last_flush = Instant::now();
             }
@@ -624,7 +633,7 @@ impl Recorder {
                     Ok(ev) => self.event(ev)?,
                     Err(_) => events_open = false,
                 },
-                default(ROW_FLUSH_INTERVAL) => {}
+                default(self.opts.live_flush.unwrap_or(IDLE_TICK).min(IDLE_TICK)) => {}
             }
         }
         Ok(())
@@ -849,8 +858,6 @@ impl Recorder {
 
     fn frame(&mut self, f: &FrameMsg) -> RecResult {
         self.set_time(f.step, f.time);
-        // Metrics up to this frame go out with it.
-        self.flush_rows()?;
 
         let n = f.positions.len();
         let class_of = |i: usize| f.classes.get(i).copied().unwrap_or_default() as usize;

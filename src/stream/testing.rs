@@ -12,11 +12,11 @@ use crate::particles::ParticleClass;
 /// The metric columns of [`run_info`].
 pub const METRIC_NAMES: [&str; 8] = [
     "dt",
-    "count_sph",
-    "count_mixa",
-    "count_mixb",
-    "count_mac",
-    "density_error_max",
+    "n_sph",
+    "n_mixa",
+    "n_mixb",
+    "n_mac",
+    "max_density_error",
     "kinetic_energy",
     "poisson_iterations",
 ];
