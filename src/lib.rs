@@ -5,6 +5,7 @@
 
 pub mod effects;
 pub mod geometry;
+pub mod mac;
 pub mod metrics;
 pub mod observe;
 pub mod particles;

@@ -151,6 +151,7 @@ pub struct World {
     gravity: Option<Gravity>,
     viscosity: Option<ArtificialViscosity>,
     diffusion: Option<DensityDiffusion>,
+    wall_friction: Option<ArtificialViscosity>,
     grid: NeighbourGrid,
     scratch: SphScratch,
     permute_scratch: PermuteScratch,
@@ -216,6 +217,10 @@ impl World {
                 gravity.map_or(Vec3::ZERO, |g| g.g),
             )
         });
+        let wall_friction = spec
+            .effects
+            .wall_friction
+            .map(|f| ArtificialViscosity::new(f.alpha, c0, h));
         let mass = rho0 * s * s * s;
         let particles = seed_particles(&scene, &walls, &tait, gravity.as_ref(), mass);
         if particles.is_empty() {
@@ -262,6 +267,7 @@ impl World {
             gravity,
             viscosity,
             diffusion,
+            wall_friction,
             grid: NeighbourGrid::new(layout),
             scratch: SphScratch::default(),
             permute_scratch: PermuteScratch::default(),
@@ -300,6 +306,9 @@ impl World {
         let mut pair = "sph solver".to_string();
         if let Some(ViscositySpec::Artificial { alpha }) = &self.scene.spec.effects.viscosity {
             pair += &format!(" + effects.viscosity (artificial, alpha = {alpha})");
+        }
+        if let Some(f) = &self.scene.spec.effects.wall_friction {
+            pair += &format!(" + effects.wall_friction (alpha = {})", f.alpha);
         }
         if self.diffusion.is_some() {
             pair += &format!(
@@ -350,6 +359,12 @@ impl World {
                 self.params.c0, self.kernel.h
             ));
         }
+        if let Some(f) = &self.scene.spec.effects.wall_friction {
+            v.push(format!(
+                "wall_friction: artificial viscosity against resting walls, alpha = {}",
+                f.alpha
+            ));
+        }
         v
     }
 
@@ -398,11 +413,21 @@ impl World {
                     &mut self.particles,
                     &mut self.scratch,
                 );
-                match (self.viscosity, self.diffusion) {
-                    (Some(v), Some(d)) => sph::forces(k, g, b, v, d, p, s),
-                    (Some(v), None) => sph::forces(k, g, b, v, NoDensityTerm, p, s),
-                    (None, Some(d)) => sph::forces(k, g, b, NoPairTerm, d, p, s),
-                    (None, None) => sph::forces(k, g, b, NoPairTerm, NoDensityTerm, p, s),
+                match (self.viscosity, self.diffusion, self.wall_friction) {
+                    (Some(v), Some(d), Some(f)) => sph::forces(k, g, b, v, d, f, p, s),
+                    (Some(v), Some(d), None) => sph::forces(k, g, b, v, d, NoPairTerm, p, s),
+                    (Some(v), None, Some(f)) => sph::forces(k, g, b, v, NoDensityTerm, f, p, s),
+                    (Some(v), None, None) => {
+                        sph::forces(k, g, b, v, NoDensityTerm, NoPairTerm, p, s)
+                    }
+                    (None, Some(d), Some(f)) => sph::forces(k, g, b, NoPairTerm, d, f, p, s),
+                    (None, Some(d), None) => sph::forces(k, g, b, NoPairTerm, d, NoPairTerm, p, s),
+                    (None, None, Some(f)) => {
+                        sph::forces(k, g, b, NoPairTerm, NoDensityTerm, f, p, s)
+                    }
+                    (None, None, None) => {
+                        sph::forces(k, g, b, NoPairTerm, NoDensityTerm, NoPairTerm, p, s)
+                    }
                 }
             }
             Stage::Gravity => {
@@ -456,6 +481,14 @@ impl World {
     fn integrate(&mut self) {
         let dt = self.dt;
         let kick = 0.5 * (self.dt_prev + dt);
+        // A liquid that cannot pull (no tension) cannot be stretched below rest density either:
+        // below ρ0 its pressure is zero anyway, and a splash particle that kept a lower density
+        // would carry a pressure hole back into the bulk.
+        let rho_floor = if self.tait.clamp_negative {
+            self.tait.rho0
+        } else {
+            0.0
+        };
         let p = &mut self.particles;
         p.v_half
             .par_iter_mut()
@@ -468,7 +501,7 @@ impl World {
                 if c.is_sph_treated() {
                     *vh += *a * kick;
                     *x += *vh * dt;
-                    *rho += *drho * dt;
+                    *rho = (*rho + *drho * dt).max(rho_floor);
                 }
             });
         self.dt_prev = dt;

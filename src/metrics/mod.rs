@@ -148,3 +148,26 @@ impl Observer for MemoryMetrics {
         Ok(())
     }
 }
+
+/// Surge-front position along `+x` (the dam break's `x_front`): the largest `x` reached by a
+/// particle that has at least one other particle within `2h` (isolated spray is ignored),
+/// metres.
+pub fn surge_front(world: &World) -> f32 {
+    use rayon::prelude::*;
+    let x = &world.particles.x;
+    let grid = world.neighbour_grid();
+    let support2 = world.kernel.support2;
+    x.par_iter()
+        .enumerate()
+        .filter(|(i, p)| {
+            let mut connected = false;
+            grid.for_each_candidate(**p, |j| {
+                if j as usize != *i && (x[j as usize] - **p).length_squared() < support2 {
+                    connected = true;
+                }
+            });
+            connected
+        })
+        .map(|(_, p)| p.x)
+        .reduce(|| f32::NEG_INFINITY, f32::max)
+}

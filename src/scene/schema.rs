@@ -134,7 +134,8 @@ pub struct FluidParams {
     /// Kinematic viscosity `ν`, m²/s, used by the MAC grid's diffusion. Default 1e-6 (water).
     #[serde(default = "default_viscosity")]
     pub viscosity: f32,
-    /// Clamp negative Tait pressures to zero (no tension at the free surface). Default true.
+    /// Clamp negative Tait pressures to zero (no tension at the free surface); density is then
+    /// also kept at or above `rest_density`. Default true.
     #[serde(default = "yes")]
     pub clamp_negative_pressure: bool,
 }
@@ -276,6 +277,20 @@ pub struct EffectsSpec {
     /// Viscosity model for the SPH particles.
     #[serde(default)]
     pub viscosity: Option<ViscositySpec>,
+    /// Friction of the liquid on the walls.
+    #[serde(default)]
+    pub wall_friction: Option<WallFrictionSpec>,
+}
+
+/// Wall friction: Monaghan's artificial viscosity between a fluid particle and the wall
+/// particles, which are at rest. It slows flow along a wall (a floor's drag on a surge front)
+/// but is not a no-slip condition: liquid still slides and does not stick.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallFrictionSpec {
+    /// Dimensionless `α`, in [0, 1]. Default 0.02.
+    #[serde(default = "default_alpha")]
+    pub alpha: f32,
 }
 
 /// Gravity.

@@ -255,6 +255,15 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
         }
     }
 
+    if let Some(f) = &spec.effects.wall_friction {
+        if !(f.alpha.is_finite() && (0.0..=1.0).contains(&f.alpha)) {
+            return Err(loc.error(
+                "effects.wall_friction.alpha",
+                format!("must lie in [0, 1], got {}", f.alpha),
+            ));
+        }
+    }
+
     // The speed of sound must dominate the flow's speeds.
     let v_ref = (max_speed2 + 2.0 * g * (top - container.min.y)).sqrt();
     let c0 = f.c0();

@@ -93,14 +93,16 @@ fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
 
 /// The one neighbour pass of a step: for every SPH-treated particle, the pressure
 /// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects
-/// `T`, and the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term `D`. Writes `a` (overwritten)
+/// `T`, and the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term `D`.
+/// `F` acts between a particle and the (resting) wall particles: wall friction, or nothing. Writes `a` (overwritten)
 /// and `drho` of SPH-treated particles; other particles are left as they are.
-pub fn forces<T: PairTerm, D: DensityTerm>(
+pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
     kernel: &Kernel,
     grid: &NeighbourGrid,
     boundary: &Boundary,
     term: T,
     diffusion: D,
+    wall_term: F,
     particles: &mut Particles,
     scratch: &mut SphScratch,
 ) {
@@ -166,6 +168,15 @@ pub fn forces<T: PairTerm, D: DensityTerm>(
                         let grad = d * k.grad_factor(r2.sqrt());
                         acc -= grad * (b.w * 2.0 * press_i);
                         drho += b.w * 2.0 * vi.dot(grad);
+                        acc += wall_term.accel(&Pair {
+                            d,
+                            r2,
+                            v: vi,
+                            rho_i,
+                            rho_j: rho_i,
+                            m_j: b.w,
+                            grad,
+                        });
                     }
                 });
             *o = Vec3::from(acc).extend(drho);

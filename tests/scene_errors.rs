@@ -1,0 +1,157 @@
+//! Malformed scenes are refused with an error naming the file, the field and the line.
+
+mod common;
+
+use std::path::Path;
+
+use macsph::scene::Scene;
+
+const GOOD: &str = r#"
+[container]
+min = [0.0, 0.0, 0.0]
+max = [1.0, 1.0, 1.0]
+
+[particles]
+spacing = 0.05
+
+[fluid]
+speed_of_sound = 20.0
+
+[[block]]
+name = "water"
+box = { min = [0.0, 0.0, 0.0], max = [1.0, 0.3, 1.0] }
+
+[effects]
+gravity = {}
+"#;
+
+fn parse(text: &str) -> Result<Scene, macsph::scene::SceneError> {
+    Scene::parse(Path::new("scenes/test.toml"), text.to_string())
+}
+
+/// The 1-based line of the first occurrence of `needle` in `text`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle")
+        + 1
+}
+
+#[test]
+fn the_reference_scene_is_valid() {
+    parse(GOOD).expect("valid scene");
+}
+
+#[test]
+fn unknown_field_is_named_with_its_line() {
+    let text = GOOD.replace("spacing = 0.05", "spacing = 0.05\nspacingg = 0.1");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.line, Some(line_of(&text, "spacingg")), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("spacingg") && msg.contains("scenes/test.toml"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn negative_spacing_is_refused_at_its_line() {
+    let text = GOOD.replace("spacing = 0.05", "spacing = -0.05");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "particles.spacing");
+    assert_eq!(e.line, Some(line_of(&text, "spacing = -0.05")), "{e}");
+}
+
+#[test]
+fn block_outside_the_container_is_refused() {
+    let text = GOOD.replace("max = [1.0, 0.3, 1.0]", "max = [1.5, 0.3, 1.0]");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "block[0]");
+    assert!(e.to_string().contains("outside the container"), "{e}");
+    assert_eq!(e.line, Some(line_of(&text, "[[block]]")), "{e}");
+}
+
+#[test]
+fn spacing_larger_than_the_container_is_refused() {
+    let e = parse(&GOOD.replace("spacing = 0.05", "spacing = 0.9")).unwrap_err();
+    assert_eq!(e.field, "particles.spacing", "{e}");
+}
+
+#[test]
+fn negative_viscosity_is_refused() {
+    let e = parse(&GOOD.replace(
+        "speed_of_sound = 20.0",
+        "speed_of_sound = 20.0\nviscosity = -1.0",
+    ))
+    .unwrap_err();
+    assert_eq!(e.field, "fluid.viscosity", "{e}");
+    assert!(e.line.is_some());
+}
+
+#[test]
+fn wrong_type_names_the_line() {
+    let text = GOOD.replace("spacing = 0.05", "spacing = \"fine\"");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.line, Some(line_of(&text, "spacing = \"fine\"")), "{e}");
+    assert!(e.to_string().contains("spacing"), "{e}");
+}
+
+#[test]
+fn broken_toml_names_the_line() {
+    let text = GOOD.replace("[particles]", "[particles");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.line, Some(line_of(&text, "[particles")), "{e}");
+}
+
+#[test]
+fn missing_file_names_the_path() {
+    let e = Scene::load(Path::new("scenes/no_such_scene.toml")).unwrap_err();
+    assert!(
+        e.to_string().contains("no_such_scene.toml") && e.to_string().contains("cannot read"),
+        "{e}"
+    );
+}
+
+#[test]
+fn duplicate_set_and_unknown_effect_are_refused() {
+    let dup = GOOD.replace(
+        "[effects]",
+        "[[block]]\nname = \"water\"\nsphere = { center = [0.5, 0.6, 0.5], radius = 0.1 }\n\n[effects]",
+    );
+    let e = parse(&dup).unwrap_err();
+    assert_eq!(e.field, "block[1].name", "{e}");
+    let unknown = GOOD.replace("gravity = {}", "gravity = {}\nsurface_glue = { k = 1 }");
+    let e = parse(&unknown).unwrap_err();
+    assert!(e.to_string().contains("surface_glue"), "{e}");
+    assert_eq!(e.line, Some(line_of(&unknown, "surface_glue")));
+}
+
+#[test]
+fn speed_of_sound_too_low_for_the_scene_is_refused() {
+    let e = parse(&GOOD.replace("speed_of_sound = 20.0", "speed_of_sound = 2.0")).unwrap_err();
+    assert_eq!(e.field, "fluid.speed_of_sound", "{e}");
+}
+
+#[test]
+fn every_bundled_scene_is_valid() {
+    let dir = common::repo("scenes");
+    let mut n = 0;
+    for entry in walk(&dir) {
+        Scene::load(&entry).unwrap_or_else(|e| panic!("{e}"));
+        n += 1;
+    }
+    assert!(n >= 4, "found only {n} scenes");
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).expect("scenes dir").flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else if p.extension().is_some_and(|x| x == "toml") {
+            out.push(p);
+        }
+    }
+    out
+}
