@@ -18,7 +18,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn bench(scene: &str) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(scene);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(scene);
     let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
     for _ in 0..WARMUP_STEPS {
@@ -54,7 +56,11 @@ fn bench(scene: &str) {
         max_err * 100.0
     );
     for (k, s) in world.stages().iter().enumerate() {
-        println!("    stage {:<11} {:>8.3} ms (median)", s.stage.name(), median(stage_ms[k].clone()));
+        println!(
+            "    stage {:<11} {:>8.3} ms (median)",
+            s.stage.name(),
+            median(stage_ms[k].clone())
+        );
     }
 }
 

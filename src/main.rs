@@ -127,6 +127,26 @@ fn check(path: &Path, mode: Option<Mode>) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Set `stop` on the first Ctrl-C (SIGINT); exit at once on the second. The signal is taken
+/// by tokio, which the rerun server already links with signal support.
+fn watch_ctrl_c(stop: Arc<AtomicBool>) -> anyhow::Result<()> {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()?;
+    std::thread::Builder::new()
+        .name("ctrl-c".into())
+        .spawn(move || {
+            rt.block_on(async {
+                while tokio::signal::ctrl_c().await.is_ok() {
+                    if stop.swap(true, std::sync::atomic::Ordering::SeqCst) {
+                        std::process::exit(130);
+                    }
+                }
+            })
+        })?;
+    Ok(())
+}
+
 fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
     let mut world = load(&args.scene, args.mode)?;
     // Open every output before the first step, so a bad path costs nothing.
@@ -137,7 +157,10 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
     if let Some(o) = stream::open(&args.stream)? {
         outputs.push(o);
     }
+    // Ctrl-C stops after the current step, so every observer is finished and a recording
+    // opens with every frame written so far; a second Ctrl-C exits at once.
     let stop = Arc::new(AtomicBool::new(false));
+    watch_ctrl_c(stop.clone())?;
     let opts = RunOptions {
         until: args.until,
         steps: args.steps,

@@ -94,7 +94,7 @@ pub fn frame(world: &World, with_velocities: bool) -> Frame {
         },
         classes: p.class.clone(),
         set_bits: p.sets.clone(),
-        layers: None,
+        layers: world.layers(),
         forces: Vec::new(),
     }
 }

@@ -8,9 +8,13 @@ use std::time::Instant;
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
+use crate::coupling::{self, Coupling, Layout, MacState};
+use crate::effects::TimedForce;
 use crate::effects::{ArtificialViscosity, DensityDiffusion, Gravity, NoDensityTerm, NoPairTerm};
 use crate::geometry::Aabb;
+use crate::mac::{MacGrid, MacStepStats};
 use crate::metrics::gauge::Gauge;
+use crate::observe::Layers;
 use crate::particles::{ParticleClass, Particles, PermuteScratch};
 use crate::scene::{Mode, Scene, ViscositySpec};
 use crate::sph::boundary::{Boundary, Walls};
@@ -41,6 +45,22 @@ pub enum Stage {
     Walls,
     /// Finite, inside, bounded.
     Checks,
+    /// Re-classify particles by height (mixed mode, figure 3).
+    Classify,
+    /// Grid ← particles: SPH interpolation at the fixed nodes into the prescribed rows (eq. 9).
+    Nodes,
+    /// The MAC grid step: momentum, pressure Poisson equation, projection.
+    MacStep,
+    /// Particles ← grid: MIXB data (eq. 10) and the MAC part of the MIXA blend (eq. 11).
+    MixbFromGrid,
+    /// Timed forces on particle sets (`[[force]]`).
+    Forces,
+    /// The SPH part of the MIXA blend (eq. 11).
+    MixaBlend,
+    /// MIXB and MAC particles moved by the grid (markers).
+    Markers,
+    /// MIXB pressure from the grid, density from eq. 6 inverted (after the SPH step).
+    MixPressureDensity,
 }
 
 impl Stage {
@@ -56,6 +76,14 @@ impl Stage {
             Stage::Integrate => "integrate",
             Stage::Walls => "walls",
             Stage::Checks => "checks",
+            Stage::Classify => "classify",
+            Stage::Nodes => "nodes",
+            Stage::MacStep => "mac_momentum_poisson",
+            Stage::MixbFromGrid => "mixb_from_grid",
+            Stage::Forces => "forces",
+            Stage::MixaBlend => "mixa_blend",
+            Stage::Markers => "markers",
+            Stage::MixPressureDensity => "mix_pressure_density",
         }
     }
 }
@@ -171,19 +199,24 @@ pub struct World {
     pub wall_corrections: usize,
     /// Test hook: force the next step's `dt` (seconds).
     pub force_next_dt: Option<f32>,
+    /// The MAC grid (`mac` and `mixed` modes).
+    mac: Option<MacState>,
+    /// The coupling's state (`mixed` mode).
+    coupling: Option<Coupling>,
+    /// The scene's timed forces.
+    forces: Vec<TimedForce>,
+    /// Power of the timed forces in the current step, W.
+    force_power: f64,
+    /// Work done on the liquid by the timed forces so far, joules.
+    pub scripted_work: f64,
+    /// Previous marker positions (`mac` mode).
+    marker_scratch: Vec<Vec3>,
 }
 
 impl World {
     /// Build the world a scene describes.
     pub fn new(scene: Scene) -> Result<World, BuildError> {
         let spec = &scene.spec;
-        if spec.mode != Mode::Sph {
-            return Err(BuildError(format!(
-                "{}: mode `{}` is not available in this build yet; use mode = \"sph\"",
-                scene.path.display(),
-                spec.mode.name()
-            )));
-        }
         let s = spec.particles.spacing;
         let h = spec.particles.h();
         let kernel = Kernel::new(h);
@@ -245,6 +278,61 @@ impl World {
             .map(|g| Gauge::new(g, &boundary, &kernel))
             .collect();
 
+        // The MAC grid: the whole container (mode mac), or the shortened mesh under the SPH band
+        // with its two prescribed rows and their nodes (mode mixed).
+        let nu = spec.fluid.viscosity as f64;
+        let body = gravity.map_or(Vec3::ZERO, |g| g.g);
+        let grid_err =
+            |e: crate::mac::MacError| BuildError(format!("{}: [mac]: {e}", scene.path.display()));
+        let (mac, coupling) = match spec.mode {
+            Mode::Sph => (None, None),
+            Mode::Mac => {
+                let mut grid = MacGrid::new(container, &spec.mac, nu).map_err(grid_err)?;
+                for so in &walls.solids {
+                    grid.mark_solid(so);
+                }
+                (Some(MacState::new(grid, body)), None)
+            }
+            Mode::Mixed => {
+                let lay = Layout::from_spec(spec).map_err(|e| {
+                    BuildError(format!(
+                        "{}: field `{}`: {}",
+                        scene.path.display(),
+                        e.field,
+                        e.message
+                    ))
+                })?;
+                let mut grid = MacGrid::with_dims(lay.origin, lay.cell, lay.dims, &spec.mac, nu)
+                    .map_err(grid_err)?;
+                for so in &walls.solids {
+                    grid.mark_solid(so);
+                }
+                grid.set_prescribed_row(lay.row);
+                grid.set_velocity_interface(true);
+                let nodes = coupling::nodes::Nodes::new(&mut grid, &layout);
+                (
+                    Some(MacState::new(grid, body)),
+                    Some(Coupling::new(lay, nodes)),
+                )
+            }
+        };
+        let forces = spec
+            .forces
+            .iter()
+            .map(|f| TimedForce {
+                set: f.set.clone(),
+                bit: 1u64
+                    << spec
+                        .blocks
+                        .iter()
+                        .position(|b| b.name == f.set)
+                        .expect("validated force set"),
+                accel: Vec3::from(f.acceleration),
+                start: f.start,
+                end: f.end,
+            })
+            .collect();
+
         let params = SphParams {
             spacing: s,
             c0,
@@ -252,7 +340,7 @@ impl World {
             max_dt: spec.time.max_dt,
             shepard_every: spec.density.shepard_every,
             reorder_every: spec.particles.reorder_every,
-            speed_limit: c0,
+            speed_limit: 2.0 * c0,
         };
         let mut world = World {
             mode: spec.mode,
@@ -279,11 +367,22 @@ impl World {
             stage_ms: Vec::new(),
             wall_corrections: 0,
             force_next_dt: None,
+            mac,
+            coupling,
+            forces,
+            force_power: 0.0,
+            scripted_work: 0.0,
+            marker_scratch: Vec::new(),
             scene,
         };
         world.stages = world.assemble();
         world.stage_ms = vec![0.0; world.stages.len()];
         sph::equation_of_state(&world.tait, &mut world.particles);
+        // Initial classes: all markers (mac), or by height (mixed).
+        if world.mode == Mode::Mac {
+            world.particles.class.fill(ParticleClass::Mac);
+        }
+        world.grid_stage(Stage::Classify);
         Ok(world)
     }
 
@@ -294,7 +393,29 @@ impl World {
             origin: "sph solver".into(),
             bytes_per_particle: bytes,
         };
-        let mut v = vec![solver(Stage::Reorder, 0), solver(Stage::Neighbours, 8)];
+        let grid = |stage, origin: &str, bytes| StageInfo {
+            stage,
+            origin: origin.to_string(),
+            bytes_per_particle: bytes,
+        };
+        if self.mode == Mode::Mac {
+            return vec![
+                grid(Stage::TimeStep, "mac grid: min(stable_dt, time.max_dt)", 0),
+                grid(Stage::MacStep, &self.mac_origin(), 0),
+                grid(Stage::Markers, "mac grid: advect_markers (RK2)", 12),
+                grid(Stage::Checks, "mac grid", 0),
+            ];
+        }
+        let mixed = self.mode == Mode::Mixed;
+        let mut v = vec![solver(Stage::Reorder, 0)];
+        if mixed {
+            v.push(grid(
+                Stage::Classify,
+                "coupling: classes by height (figure 3)",
+                9,
+            ));
+        }
+        v.push(solver(Stage::Neighbours, 8));
         if self.params.shepard_every > 0 {
             v.push(StageInfo {
                 stage: Stage::Shepard,
@@ -303,6 +424,22 @@ impl World {
             });
         }
         v.push(solver(Stage::Pressure, 0));
+        if mixed {
+            v.extend([
+                solver(Stage::TimeStep, 0),
+                grid(
+                    Stage::Nodes,
+                    "coupling: grid ← SPH at the fixed nodes (eq. 9)",
+                    0,
+                ),
+                grid(Stage::MacStep, &self.mac_origin(), 0),
+                grid(
+                    Stage::MixbFromGrid,
+                    "coupling: MIXB from the grid (eq. 10), MAC part of the MIXA blend (eq. 11)",
+                    40,
+                ),
+            ]);
+        }
         let mut pair = "sph solver".to_string();
         if let Some(ViscositySpec::Artificial { alpha }) = &self.scene.spec.effects.viscosity {
             pair += &format!(" + effects.viscosity (artificial, alpha = {alpha})");
@@ -328,13 +465,71 @@ impl World {
                 bytes_per_particle: 0,
             });
         }
-        v.extend([
-            solver(Stage::TimeStep, 0),
-            solver(Stage::Integrate, 0),
-            solver(Stage::Walls, 0),
-            solver(Stage::Checks, 0),
-        ]);
+        for f in &self.forces {
+            if !v.iter().any(|s| s.stage == Stage::Forces) {
+                v.push(StageInfo {
+                    stage: Stage::Forces,
+                    origin: String::new(),
+                    bytes_per_particle: 0,
+                });
+            }
+            let stage = v.last_mut().expect("forces stage");
+            if !stage.origin.is_empty() {
+                stage.origin += "; ";
+            }
+            stage.origin += &format!(
+                "force on `{}`: {:?} m/s² during [{}, {}) s",
+                f.set,
+                f.accel.to_array(),
+                f.start,
+                f.end
+            );
+        }
+        if !mixed {
+            v.push(solver(Stage::TimeStep, 0));
+        }
+        v.push(solver(Stage::Integrate, 0));
+        if mixed {
+            v.extend([
+                grid(
+                    Stage::MixaBlend,
+                    "coupling: SPH part of the MIXA blend (eq. 11)",
+                    0,
+                ),
+                grid(
+                    Stage::Markers,
+                    "coupling: MIXB and MAC moved by the grid",
+                    12,
+                ),
+                grid(
+                    Stage::MixPressureDensity,
+                    "coupling: MIXB pressure from the grid, density by eq. 6",
+                    0,
+                ),
+            ]);
+        }
+        v.extend([solver(Stage::Walls, 0), solver(Stage::Checks, 0)]);
         v
+    }
+
+    /// What the grid stage runs, for `macsph check`.
+    fn mac_origin(&self) -> String {
+        match &self.mac {
+            Some(m) => {
+                let g = &m.grid;
+                let d = g.dims();
+                format!(
+                    "mac grid {}×{}×{} cells of {} m, poisson {:?} to {:e}",
+                    d[0],
+                    d[1],
+                    d[2],
+                    g.cell_size(),
+                    g.params().poisson,
+                    g.params().tolerance
+                )
+            }
+            None => "mac grid".into(),
+        }
     }
 
     /// Stages of the assembled step, in order.
@@ -392,7 +587,11 @@ impl World {
     fn run_stage(&mut self, stage: Stage) -> Result<(), BlowUp> {
         match stage {
             Stage::Reorder => self.reorder_if_due(),
-            Stage::Neighbours => sph::build_grid(&mut self.grid, &self.particles, None),
+            Stage::Neighbours => sph::build_grid(
+                &mut self.grid,
+                &self.particles,
+                self.coupling.as_ref().map(|c| c.in_sums.as_slice()),
+            ),
             Stage::Shepard => {
                 if self.step > 0 && self.step % self.params.shepard_every as u64 == 0 {
                     sph::shepard(
@@ -413,20 +612,26 @@ impl World {
                     &mut self.particles,
                     &mut self.scratch,
                 );
+                let wp = sph::WallPressure {
+                    gravity: self.gravity.map_or(Vec3::ZERO, |g| g.g),
+                    clamp_negative: self.tait.clamp_negative,
+                };
                 match (self.viscosity, self.diffusion, self.wall_friction) {
-                    (Some(v), Some(d), Some(f)) => sph::forces(k, g, b, v, d, f, p, s),
-                    (Some(v), Some(d), None) => sph::forces(k, g, b, v, d, NoPairTerm, p, s),
-                    (Some(v), None, Some(f)) => sph::forces(k, g, b, v, NoDensityTerm, f, p, s),
+                    (Some(v), Some(d), Some(f)) => sph::forces(k, g, b, v, d, f, wp, p, s),
+                    (Some(v), Some(d), None) => sph::forces(k, g, b, v, d, NoPairTerm, wp, p, s),
+                    (Some(v), None, Some(f)) => sph::forces(k, g, b, v, NoDensityTerm, f, wp, p, s),
                     (Some(v), None, None) => {
-                        sph::forces(k, g, b, v, NoDensityTerm, NoPairTerm, p, s)
+                        sph::forces(k, g, b, v, NoDensityTerm, NoPairTerm, wp, p, s)
                     }
-                    (None, Some(d), Some(f)) => sph::forces(k, g, b, NoPairTerm, d, f, p, s),
-                    (None, Some(d), None) => sph::forces(k, g, b, NoPairTerm, d, NoPairTerm, p, s),
+                    (None, Some(d), Some(f)) => sph::forces(k, g, b, NoPairTerm, d, f, wp, p, s),
+                    (None, Some(d), None) => {
+                        sph::forces(k, g, b, NoPairTerm, d, NoPairTerm, wp, p, s)
+                    }
                     (None, None, Some(f)) => {
-                        sph::forces(k, g, b, NoPairTerm, NoDensityTerm, f, p, s)
+                        sph::forces(k, g, b, NoPairTerm, NoDensityTerm, f, wp, p, s)
                     }
                     (None, None, None) => {
-                        sph::forces(k, g, b, NoPairTerm, NoDensityTerm, NoPairTerm, p, s)
+                        sph::forces(k, g, b, NoPairTerm, NoDensityTerm, NoPairTerm, wp, p, s)
                     }
                 }
             }
@@ -436,11 +641,67 @@ impl World {
                 }
             }
             Stage::TimeStep => self.dt = self.choose_dt(),
-            Stage::Integrate => self.integrate(),
+            Stage::Integrate => {
+                self.integrate();
+                self.scripted_work += self.force_power * self.dt as f64;
+                self.force_power = 0.0;
+            }
+            Stage::Forces => {
+                let (t, p) = (self.time, &mut self.particles);
+                self.force_power = self
+                    .forces
+                    .iter()
+                    .filter(|f| f.active(t))
+                    .map(|f| f.apply(&mut p.a, &p.v, &p.mass, &p.sets, &p.class))
+                    .sum();
+            }
+            Stage::Classify
+            | Stage::Nodes
+            | Stage::MacStep
+            | Stage::MixbFromGrid
+            | Stage::MixaBlend
+            | Stage::Markers
+            | Stage::MixPressureDensity => self.grid_stage(stage),
             Stage::Walls => self.guard_walls(),
             Stage::Checks => return self.check(),
         }
         Ok(())
+    }
+
+    /// The stages of the MAC grid and the coupling (`mac` and `mixed` modes).
+    fn grid_stage(&mut self, stage: Stage) {
+        let Some(mac) = self.mac.as_mut() else {
+            return;
+        };
+        let dt = self.dt;
+        let p = &mut self.particles;
+        match (stage, self.coupling.as_mut()) {
+            (Stage::Classify, Some(c)) => {
+                coupling::classes::classify(c, p, &mac.grid, &self.tait);
+            }
+            (Stage::Nodes, Some(c)) => {
+                c.nodes
+                    .update(&self.kernel, &self.grid, p, self.tait.rho0, &mut mac.grid)
+            }
+            (Stage::MacStep, c) => {
+                if let Some(c) = c {
+                    coupling::from_grid::sample_before(c, p, &mac.grid);
+                }
+                mac.step(dt as f64);
+            }
+            (Stage::MixbFromGrid, Some(c)) => {
+                coupling::from_grid::mixb_and_mac_part(c, p, &mac.grid, dt)
+            }
+            (Stage::MixaBlend, Some(c)) => coupling::from_grid::blend(c, p, dt),
+            (Stage::Markers, Some(c)) => coupling::markers::advect(c, p, &mac.grid, dt),
+            (Stage::Markers, None) => {
+                coupling::markers::advect_all(p, &mac.grid, dt, &mut self.marker_scratch)
+            }
+            (Stage::MixPressureDensity, Some(c)) => {
+                coupling::from_grid::mixb_pressure_density(c, p, &mac.grid, &self.tait)
+            }
+            _ => {}
+        }
     }
 
     fn reorder_if_due(&mut self) {
@@ -457,6 +718,13 @@ impl World {
     fn choose_dt(&mut self) -> f32 {
         if let Some(dt) = self.force_next_dt.take() {
             return dt;
+        }
+        if self.mode == Mode::Mac {
+            let stable = self
+                .mac
+                .as_ref()
+                .map_or(f64::INFINITY, |m| m.grid.stable_dt());
+            return stable.min(self.params.max_dt as f64) as f32;
         }
         let p = &self.particles;
         let (v2, a2) =
@@ -526,13 +794,18 @@ impl World {
                 .sum();
     }
 
-    /// Positions, velocities and densities finite; speeds below the limit; densities within
-    /// [0.3, 3]·ρ0; every particle in the fluid region.
+    /// Positions, velocities and densities finite; speeds below the limit; no particle moved
+    /// further than the kernel support in the step; densities within [0.3, 3]·ρ0; every
+    /// particle in the fluid region.
     fn check(&self) -> Result<(), BlowUp> {
         let p = &self.particles;
         let limit2 = self.params.speed_limit * self.params.speed_limit;
         let rho0 = self.tait.rho0;
         let walls = &self.walls;
+        // A particle that moves further than the kernel's support in one step has skipped
+        // over its neighbours: the step is invalid whatever the wall guard did with it.
+        let support = self.kernel.support;
+        let reach2 = (support / self.dt.max(f32::MIN_POSITIVE)).powi(2);
         let bad = (0..p.len())
             .into_par_iter()
             .with_min_len(4096)
@@ -540,6 +813,7 @@ impl World {
                 let (x, v, r) = (p.x[i], p.v_half[i], p.rho[i]);
                 !(x.is_finite() && v.is_finite() && r.is_finite())
                     || v.length_squared() > limit2
+                    || v.length_squared() > reach2
                     || !(0.3 * rho0..=3.0 * rho0).contains(&r)
                     || !walls.is_fluid(x)
             });
@@ -556,6 +830,12 @@ impl World {
                 "speed = {:.3} m/s exceeds the limit {:.3} m/s (the speed of sound)",
                 v.length(),
                 self.params.speed_limit
+            )
+        } else if v.length_squared() > reach2 {
+            format!(
+                "displacement in one step = {:.4} m exceeds the kernel support {support:.4} m (dt = {:.3e} s)",
+                v.length() * self.dt,
+                self.dt
             )
         } else if !(0.3 * rho0..=3.0 * rho0).contains(&r) {
             format!("density = {r:.3} kg/m³ is outside [0.3, 3]·ρ0")
@@ -654,6 +934,26 @@ impl World {
     }
     pub fn is_empty(&self) -> bool {
         self.particles.is_empty()
+    }
+
+    /// The MAC grid (`mac` and `mixed` modes).
+    pub fn mac_grid(&self) -> Option<&MacGrid> {
+        self.mac.as_ref().map(|m| &m.grid)
+    }
+
+    /// What the grid's last step did (`mac` and `mixed` modes).
+    pub fn mac_stats(&self) -> Option<&MacStepStats> {
+        self.mac.as_ref().map(|m| &m.stats)
+    }
+
+    /// The coupling's state (`mixed` mode).
+    pub fn coupling(&self) -> Option<&Coupling> {
+        self.coupling.as_ref()
+    }
+
+    /// Heights of the layer boundaries and the mesh's box (`mixed` mode).
+    pub fn layers(&self) -> Option<Layers> {
+        self.coupling.as_ref().map(|c| c.layout.layers())
     }
 
     /// The neighbour grid as of the last `Neighbours` stage.

@@ -51,6 +51,7 @@ fn an_absurd_dt_is_caught_and_reported() {
     let mut metrics = MemoryMetrics::default();
     let opts = RunOptions {
         steps: Some(10),
+        until: Some(1e6),
         ..Default::default()
     };
     let err = run(&mut world, &mut [&mut watcher, &mut metrics], &opts).expect_err("must blow up");
@@ -68,7 +69,7 @@ fn an_absurd_dt_is_caught_and_reported() {
         "{msg}"
     );
     assert!(
-        ["speed", "density", "position", "velocity"]
+        ["displacement", "speed", "density", "position", "velocity"]
             .iter()
             .any(|q| msg.contains(q)),
         "{msg}"

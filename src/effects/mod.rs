@@ -9,10 +9,12 @@
 pub mod artificial_viscosity;
 pub mod density_diffusion;
 pub mod gravity;
+pub mod timed_force;
 
 pub use artificial_viscosity::ArtificialViscosity;
 pub use density_diffusion::{DensityDiffusion, DensityTerm, NoDensityTerm};
 pub use gravity::Gravity;
+pub use timed_force::TimedForce;
 
 use glam::Vec3A;
 

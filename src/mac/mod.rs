@@ -186,6 +186,9 @@ pub struct MacGrid {
     pub(crate) ghost_cells: Vec<GhostCell>,
     pub(crate) poisson: Poisson,
     pub(crate) topology_dirty: bool,
+    /// Prescribed cells impose their velocity (given faces, Neumann pressure) instead of their
+    /// pressure; see [`MacGrid::set_velocity_interface`].
+    pub(crate) velocity_interface: bool,
     pub(crate) body_accel: DVec3,
     time: f64,
     steps: u64,
@@ -295,6 +298,7 @@ impl MacGrid {
             ghost_cells: Vec::new(),
             poisson: Poisson::new(dims, s, len),
             topology_dirty: true,
+            velocity_interface: false,
             body_accel: DVec3::ZERO,
             time: 0.0,
             steps: 0,
@@ -508,6 +512,33 @@ impl MacGrid {
         }
     }
 
+    /// What the prescribed cells impose on the fluid cells beside them.
+    ///
+    /// `false` (the default): their pressure, as a Dirichlet value of the pressure equation; the
+    /// normal velocity on a face between a fluid and a prescribed cell is an unknown.
+    ///
+    /// `true`: their velocity. A face between a fluid and a prescribed cell is given, with the
+    /// prescribed cell's velocity component, less the mean normal velocity over all such faces
+    /// (so the net flux into the fluid is zero and the fluid stays divergence-free); the pressure
+    /// equation is homogeneous Neumann there, as at a wall, so the fluid's pressure is defined up
+    /// to a constant; that constant is set from the prescribed pressures: after the solve, the
+    /// fluid's pressure is shifted so that, averaged over those faces, the fluid cell's pressure
+    /// extrapolated hydrostatically (with the step's body acceleration) to the prescribed cell's
+    /// centre equals the prescribed pressure. This assumes one connected fluid region touches the
+    /// prescribed cells. The mixed model uses it: the SPH band above gives the grid the velocity
+    /// of the interface and the level of its pressure.
+    pub fn set_velocity_interface(&mut self, on: bool) {
+        if self.velocity_interface != on {
+            self.velocity_interface = on;
+            self.topology_dirty = true;
+        }
+    }
+
+    /// Whether the prescribed cells impose their velocity ([`MacGrid::set_velocity_interface`]).
+    pub fn velocity_interface(&self) -> bool {
+        self.velocity_interface
+    }
+
     /// The prescribed cells `(i, j, k)`, in index order.
     pub fn prescribed_cells(&mut self) -> Vec<[usize; 3]> {
         self.ensure_topology();
@@ -651,6 +682,9 @@ impl MacGrid {
                 }
             }
         }
+        if self.velocity_interface {
+            self.apply_interface_velocities();
+        }
     }
 
     /// Right-hand side `b = −(h²/dt)·div F + Σ p(prescribed neighbours)` into the Poisson
@@ -688,6 +722,9 @@ impl MacGrid {
             })
             .collect_into_vec(&mut self.poisson.slab_acc);
         let div_l2 = self.poisson.slab_acc.iter().sum::<f64>().sqrt();
+        if self.velocity_interface {
+            return div_l2;
+        }
         for c in &self.prescribed {
             for sa in s {
                 for nb in [c.n - sa, c.n + sa] {
@@ -735,7 +772,85 @@ impl MacGrid {
         for c in &self.prescribed {
             self.p[c.n] = c.p;
         }
+        if self.velocity_interface {
+            self.level_pressure();
+        }
         report
+    }
+
+    /// The faces between a fluid cell and a prescribed cell: (axis, face index, fluid cell,
+    /// prescribed cell, +1 when the prescribed cell lies on the face's +axis side, else −1).
+    fn interface_faces(&self) -> impl Iterator<Item = (usize, usize, usize, usize, f64)> + '_ {
+        self.prescribed.iter().flat_map(move |c| {
+            (0..3).flat_map(move |a| {
+                let sa = self.s[a];
+                let below = (c.n >= sa && self.kind[c.n - sa] == CellKind::Fluid).then_some((
+                    a,
+                    c.n - sa,
+                    c.n - sa,
+                    c.n,
+                    1.0,
+                ));
+                let above = (c.n + sa < self.kind.len() && self.kind[c.n + sa] == CellKind::Fluid)
+                    .then_some((a, c.n, c.n + sa, c.n, -1.0));
+                below.into_iter().chain(above)
+            })
+        })
+    }
+
+    /// Velocity interface: the given normal velocities on the fluid–prescribed faces, less their
+    /// mean outward flux.
+    fn apply_interface_velocities(&mut self) {
+        let (s, kind, pres) = (self.s, &self.kind, &self.prescribed);
+        let len = kind.len();
+        let (mut flux, mut count) = (0.0, 0usize);
+        for c in pres {
+            for (a, &sa) in s.iter().enumerate() {
+                if c.n >= sa && kind[c.n - sa] == CellKind::Fluid {
+                    flux += c.vel[a];
+                    count += 1;
+                }
+                if c.n + sa < len && kind[c.n + sa] == CellKind::Fluid {
+                    flux -= c.vel[a];
+                    count += 1;
+                }
+            }
+        }
+        let mean = if count > 0 { flux / count as f64 } else { 0.0 };
+        let vel = &mut self.vel;
+        for c in pres {
+            for (a, &sa) in s.iter().enumerate() {
+                if c.n >= sa && kind[c.n - sa] == CellKind::Fluid {
+                    vel[a][c.n - sa] = c.vel[a] - mean;
+                }
+                if c.n + sa < len && kind[c.n + sa] == CellKind::Fluid {
+                    vel[a][c.n] = c.vel[a] + mean;
+                }
+            }
+        }
+    }
+
+    /// Velocity interface: shift the fluid's pressure to the prescribed pressures' level.
+    fn level_pressure(&mut self) {
+        let g = self.body_accel;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for (a, _, fc, q, sign) in self.interface_faces() {
+            sum += self.p[q] - (self.p[fc] + sign * g[a] * self.h);
+            count += 1;
+        }
+        if count == 0 {
+            return;
+        }
+        let shift = sum / count as f64;
+        let diag = &self.poisson.sys.diag;
+        self.p
+            .par_iter_mut()
+            .zip(diag.par_iter())
+            .for_each(|(p, &d)| {
+                if d != 0 {
+                    *p += shift;
+                }
+            });
     }
 
     /// `u = F − dt/h·(p(i+1) − p(i))` on the unknown faces; other faces keep their values.

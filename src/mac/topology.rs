@@ -50,7 +50,20 @@ impl MacGrid {
         self.build_faces();
         self.build_prescribed();
         self.build_ghost_lists();
-        self.poisson.build(&self.kind);
+        if self.velocity_interface {
+            // Prescribed cells impose velocity: the pressure equation sees them as walls.
+            let kind: Vec<CellKind> = self
+                .kind
+                .iter()
+                .map(|&k| match k {
+                    CellKind::Prescribed => CellKind::Solid,
+                    k => k,
+                })
+                .collect();
+            self.poisson.build(&kind);
+        } else {
+            self.poisson.build(&self.kind);
+        }
         self.fill_ghosts();
     }
 
@@ -72,6 +85,11 @@ impl MacGrid {
                             (CellKind::Solid, CellKind::Solid) => GHOST,
                             (CellKind::Solid, _) | (_, CellKind::Solid) => WALL,
                             (CellKind::Prescribed, CellKind::Prescribed) => GIVEN,
+                            (CellKind::Prescribed, _) | (_, CellKind::Prescribed)
+                                if self.velocity_interface =>
+                            {
+                                GIVEN
+                            }
                             _ => FLUID,
                         };
                         self.face[a][n] = t;

@@ -27,9 +27,20 @@ pub const BASE_COLUMNS: [&str; 13] = [
     "n_particles",
 ];
 
+/// The MAC grid's columns, after the base ones in runs with a grid (`mac`, `mixed`): pressure
+/// solver iterations and final relative residual in the step, `max |div u|` after the
+/// projection (1/s). Mixed runs add `class_changes` (particles that changed class).
+pub const GRID_COLUMNS: [&str; 3] = ["poisson_iterations", "poisson_residual", "max_divergence"];
+
 /// Column names of a world's metrics (without `step` and `time`).
 pub fn column_names(world: &World) -> Arc<[String]> {
     let mut names: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
+    if world.mac_stats().is_some() {
+        names.extend(GRID_COLUMNS.iter().map(|s| s.to_string()));
+    }
+    if world.coupling().is_some() {
+        names.push("class_changes".to_string());
+    }
     names.extend(
         world
             .stages()
@@ -59,6 +70,16 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
         world.wall_corrections as f64,
         world.len() as f64,
     ];
+    if let Some(st) = world.mac_stats() {
+        values.extend([
+            st.poisson_iterations as f64,
+            st.poisson_residual,
+            st.max_divergence,
+        ]);
+    }
+    if let Some(c) = world.coupling() {
+        values.push(c.transitions as f64);
+    }
     values.extend(world.stage_ms().iter().copied());
     values.extend(world.gauge_heights().into_iter().map(|h| h as f64));
     MetricsRow {

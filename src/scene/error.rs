@@ -105,6 +105,46 @@ impl<'a> Locator<'a> {
         }
     }
 
+    /// The dotted path of the table whose header is the last one before byte offset `at`
+    /// (`block[1]` for the second `[[block]]`), or `None` at the top level.
+    fn table_before(&self, at: usize) -> Option<String> {
+        let before = &self.text[..at.min(self.text.len())];
+        let is_header = |l: &&str| {
+            l.starts_with('[')
+                && l.split(']').next().is_some_and(|n| {
+                    let n = n.trim_start_matches('[').trim();
+                    !n.is_empty()
+                        && n.chars()
+                            .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+                })
+        };
+        let header = before.lines().map(str::trim).filter(is_header).last()?;
+        let array = header.starts_with("[[");
+        let name = header
+            .split(']')
+            .next()
+            .unwrap_or("")
+            .trim_start_matches('[')
+            .trim()
+            .to_string();
+        if !array {
+            return Some(name);
+        }
+        let index = before
+            .lines()
+            .map(str::trim)
+            .filter(is_header)
+            .filter(|l| l.starts_with("[["))
+            .filter(|l| {
+                l.trim_start_matches('[')
+                    .split(']')
+                    .next()
+                    .is_some_and(|n| n.trim() == name)
+            })
+            .count();
+        Some(format!("{name}[{}]", index.saturating_sub(1)))
+    }
+
     /// Convert a deserialisation error from `toml`, which carries a byte span.
     pub fn from_toml(&self, e: &toml::de::Error) -> SceneError {
         let line = e.span().map(|s| self.line_of_offset(s.start));
@@ -119,13 +159,17 @@ impl<'a> Locator<'a> {
                     .find('\n')
                     .map_or(self.text.len(), |p| start + p);
                 let line_text = self.text[start..end].trim();
-                line_text
+                let key = line_text
                     .split('=')
                     .next()
                     .unwrap_or("")
                     .trim()
-                    .trim_matches(|c| c == '[' || c == ']')
-                    .to_string()
+                    .trim_matches(|c| c == '[' || c == ']');
+                // A key inside a table is named with its table: `mac.poisson`, `block[1].box`.
+                match (line_text.starts_with('['), self.table_before(start)) {
+                    (false, Some(table)) if !key.is_empty() => format!("{table}.{key}"),
+                    _ => key.to_string(),
+                }
             })
             .unwrap_or_default();
         SceneError {

@@ -41,6 +41,46 @@ pub struct SceneSpec {
     /// Recorded output.
     #[serde(default)]
     pub output: OutputParams,
+    /// The MAC grid (`mode = "mac"` and `"mixed"`): `[mac]`, every field optional (see
+    /// [`crate::mac::MacParams`]).
+    #[serde(default)]
+    pub mac: crate::mac::MacParams,
+    /// The mixed model's SPH/MIXA limit (`mode = "mixed"`): `[mixed]`.
+    #[serde(default)]
+    pub mixed: Option<MixedParams>,
+    /// Timed forces on particle sets (`[[force]]`), e.g. to raise a block of liquid.
+    #[serde(default, rename = "force")]
+    pub forces: Vec<ForceSpec>,
+}
+
+/// The mixed model's interface: the SPH/MIXA limit `l`, fixed for the run. Give `limit` or
+/// `depth`. Below `l` lie the MIXA band (`2h`), the MIXB band (`2h`) and the MAC bulk.
+#[derive(Clone, Copy, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MixedParams {
+    /// `l` as an absolute height, metres.
+    #[serde(default)]
+    pub limit: Option<f32>,
+    /// `l` as a depth below the initial free surface (the top of the highest box block standing
+    /// on the floor), metres.
+    #[serde(default)]
+    pub depth: Option<f32>,
+}
+
+/// A timed force: a uniform acceleration on the SPH-treated particles of one set during
+/// `[start, end)` of simulated time.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceSpec {
+    /// Name of the particle set (a block's name). Required.
+    pub set: String,
+    /// Acceleration `[x, y, z]`, m/s² (added to gravity). Required.
+    pub acceleration: [f32; 3],
+    /// Simulated time it starts, seconds. Default 0.
+    #[serde(default)]
+    pub start: f64,
+    /// Simulated time it ends, seconds. Required.
+    pub end: f64,
 }
 
 /// Which solver runs the liquid.

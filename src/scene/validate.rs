@@ -314,5 +314,47 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
             format!("must lie in (0, 10000] frames per simulated second, got {fps}"),
         ));
     }
+
+    // The MAC grid's table, in every mode (a typo is an error even where it is unused).
+    if let Err(e) = spec.mac.validate() {
+        return Err(loc.error(&format!("mac.{}", e.field), e.message));
+    }
+
+    // Timed forces.
+    for (i, fs) in spec.forces.iter().enumerate() {
+        let field = format!("force[{i}]");
+        if !spec.blocks.iter().any(|b| b.name == fs.set) {
+            return Err(loc.error(
+                &format!("{field}.set"),
+                format!("no block is named `{}`", fs.set),
+            ));
+        }
+        if !finite3(fs.acceleration) || Vec3::from(fs.acceleration).length() > 1000.0 {
+            return Err(loc.error(
+                &format!("{field}.acceleration"),
+                "must be finite and below 1000 m/s²",
+            ));
+        }
+        if !(fs.start.is_finite() && fs.start >= 0.0) {
+            return Err(loc.error(
+                &format!("{field}.start"),
+                format!("must be a time ≥ 0 in seconds, got {}", fs.start),
+            ));
+        }
+        if !(fs.end.is_finite() && fs.end > fs.start) {
+            return Err(loc.error(
+                &format!("{field}.end"),
+                format!(
+                    "must be a time after `start` ({} s), got {}",
+                    fs.start, fs.end
+                ),
+            ));
+        }
+    }
+
+    // What the mode needs: `mac` a closed, filled domain; `mixed` its layers and mesh.
+    if let Err(e) = crate::coupling::check_mode(spec) {
+        return Err(loc.error(&e.field, e.message));
+    }
     Ok(())
 }

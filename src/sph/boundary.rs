@@ -3,14 +3,25 @@
 //! Model: dummy boundary particles on the fluid's own lattice, filling every solid (the
 //! container's six walls and each static box) to the depth the kernel reaches from the
 //! fluid side, `⌈(2h − s/2)/s⌉` layers, so a fluid particle at a wall sees a full
-//! neighbourhood. Each carries the mass-equivalent `ψ = ρ0·s³`. A wall particle acts as the
-//! fluid particle's mirror image: in the pressure force it mirrors the particle's own
-//! pressure and density (`p_b = p_i`, `ρ_b = ρ_i`, the pressure mirroring of Akinci et al.
-//! 2012), so `a_i −= Σ_b ψ (2 p_i/ρ_i²) ∇W_ib`; in the continuity equation it mirrors the
-//! normal velocity, `dρ_i/dt += Σ_b ψ (2 v_i)·∇W_ib` (tangential parts cancel over a flat
-//! wall). With both mirrored the wall's force does exactly the work its continuity term
-//! stores as compression, so walls neither create nor destroy energy. Viscosity does not act
-//! across walls, so liquid slides along them (free slip) and does not stick.
+//! neighbourhood. Each carries the mass-equivalent `ψ = ρ0·s³` and acts as the fluid
+//! particle's mirror image. In the pressure force it takes the particle's density and the
+//! particle's pressure extrapolated hydrostatically to the wall particle,
+//! `p_b = p_i + ρ_i·g·(x_b − x_i)` (Akinci et al. 2012's pressure mirroring with the
+//! hydrostatic term of Adami et al. 2012), so
+//! `a_i −= Σ_b ψ (p_i + p_b)/ρ_i² ∇W_ib`. In the continuity equation it mirrors the normal
+//! velocity, `dρ_i/dt += Σ_b ψ (2 v_i)·∇W_ib` (tangential parts cancel over a flat wall),
+//! which keeps the wall's work and its stored compression in balance.
+//!
+//! Measured alternatives: with a factor 1 in place of the mirror's 2 in the continuity term the
+//! dam break gained 16 % energy; with plain mirroring (`p_b = p_i`) particles along vertical
+//! walls sink and circulate (0.1–0.2 m/s in the tank at rest); Adami et al.'s full condition
+//! (one kernel-averaged pressure per wall particle) left the tank's pressure 2.6 % off
+//! ρ·g·depth. Known weakness: the per-pair hydrostatic term is not curl-free, and a particle
+//! squeezed into the concave corner of a fast jet against a solid box can be expelled ever
+//! faster (recorded as an open hard case).
+//!
+//! Viscosity does not act across walls unless the scene declares `effects.wall_friction`, so
+//! liquid slides along them and does not stick.
 //!
 //! A geometric guard backs this up: after every drift a fluid particle found outside the
 //! container or inside a solid is put back a small margin inside the fluid region and its

@@ -103,11 +103,18 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
     term: T,
     diffusion: D,
     wall_term: F,
+    walls: WallPressure,
     particles: &mut Particles,
     scratch: &mut SphScratch,
 ) {
     gather(grid, particles, scratch);
     let k = *kernel;
+    let wall_gravity = Vec3A::from(walls.gravity);
+    let press_floor = if walls.clamp_negative {
+        0.0
+    } else {
+        f32::NEG_INFINITY
+    };
     let SphScratch { pos, vel, rho, out } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let class = &particles.class;
@@ -154,8 +161,8 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                     });
                 }
             });
-            // Walls: the particle's mirror image (mirrored pressure, mirrored normal velocity),
-            // so the wall's force does exactly the work its continuity term stores.
+            // Walls: the particle's mirror image (its pressure extrapolated hydrostatically to
+            // the wall particle, mirrored normal velocity).
             boundary
                 .grid
                 .runs_around(boundary.grid.layout.coords(Vec3::from(xi)), |run| {
@@ -166,7 +173,9 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                             continue;
                         }
                         let grad = d * k.grad_factor(r2.sqrt());
-                        acc -= grad * (b.w * 2.0 * press_i);
+                        // p_b/ρ_i² with p_b = p_i + ρ_i·g·(x_b − x_i), floored as the fluid's is.
+                        let press_b = (press_i - wall_gravity.dot(d) / rho_i).max(press_floor);
+                        acc -= grad * (b.w * (press_i + press_b));
                         drho += b.w * 2.0 * vi.dot(grad);
                         acc += wall_term.accel(&Pair {
                             d,
@@ -202,6 +211,15 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                 }
             }
         });
+}
+
+/// How a wall particle takes its pressure from the fluid particle it acts on.
+#[derive(Clone, Copy, Debug)]
+pub struct WallPressure {
+    /// Gravity, m/s² (zero without gravity): `p_b = p_i + ρ_i·g·(x_b − x_i)`.
+    pub gravity: Vec3,
+    /// Floor wall pressures at zero (no tension).
+    pub clamp_negative: bool,
 }
 
 struct ScatterPtr {

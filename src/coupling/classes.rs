@@ -1,0 +1,76 @@
+//! Particle classes by height (figure 3), re-assigned every step.
+//!
+//! A class change keeps the particle's position, velocity and mass; what it carries changes:
+//! - a marker (MAC) rising into the SPH sums takes pressure and density from the grid (`ρ0·p/ρ`
+//!   and the inverse of eq. 6), so its new SPH neighbours see it in the state they are in;
+//! - an SPH-treated particle sinking into MIXB keeps its own pressure and density for this
+//!   step's SPH sums (they are the old values the paper asks for); the grid's replace them after
+//!   the SPH step;
+//! - a MIXB particle rising into MIXA starts the SPH equations from the grid's data, and its
+//!   velocity is still almost the grid's (`β ≈ 1` at the bottom of MIXA);
+//! - a MIXA particle sinking into MIXB had `β ≈ 1`, so the grid's velocity hardly changes it.
+
+use rayon::prelude::*;
+
+use super::Coupling;
+use crate::mac::MacGrid;
+use crate::particles::{ParticleClass, Particles};
+use crate::sph::Tait;
+
+/// SPH pressure (Pa) for the grid's kinematic pressure at `x`: `ρ0·p/ρ`, clamped like eq. 6 is.
+#[inline]
+pub(crate) fn grid_pressure(grid: &MacGrid, tait: &Tait, x: glam::Vec3) -> f32 {
+    let p = (tait.rho0 as f64 * grid.pressure_at(x.as_dvec3())) as f32;
+    if tait.clamp_negative {
+        p.max(0.0)
+    } else {
+        p
+    }
+}
+
+/// Re-classify every particle by its height; build this step's class lists and the neighbour
+/// grid's mask. Returns the number of particles that changed class.
+pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait) -> usize {
+    let layout = c.layout;
+    let n = p.len();
+    c.in_sums.resize(n, true);
+    let t = *tait;
+    let changed: usize =
+        p.x.par_iter()
+            .zip(p.class.par_iter_mut())
+            .zip(p.p.par_iter_mut().zip(p.rho.par_iter_mut()))
+            .zip(p.drho.par_iter_mut().zip(c.in_sums.par_iter_mut()))
+            .with_min_len(4096)
+            .map(|(((x, class), (pr, rho)), (drho, inc))| {
+                let new = layout.class_of(x.y);
+                *inc = new.in_sph_sums();
+                let old = *class;
+                if new == old {
+                    return 0;
+                }
+                if old == ParticleClass::Mac {
+                    let pg = grid_pressure(grid, &t, *x);
+                    *pr = pg;
+                    *rho = t.density(pg);
+                    *drho = 0.0;
+                }
+                *class = new;
+                1
+            })
+            .sum();
+    c.mix.clear();
+    c.markers.clear();
+    for (i, cl) in p.class.iter().enumerate() {
+        match cl {
+            ParticleClass::Sph => {}
+            ParticleClass::MixA => c.mix.push(i as u32),
+            ParticleClass::MixB => {
+                c.mix.push(i as u32);
+                c.markers.push(i as u32);
+            }
+            ParticleClass::Mac => c.markers.push(i as u32),
+        }
+    }
+    c.transitions = changed;
+    changed
+}

@@ -1,0 +1,118 @@
+//! Particles ← grid: MIXB data (eq. 10), the MIXA blend (eq. 11), and MIXB pressure and density
+//! after the SPH step.
+//!
+//! The grid velocity is sampled at each MIXA/MIXB particle before (`u^n`) and after (`u^{n+1}`)
+//! the grid step. MIXB particles, the SPH neighbours of the MIXA particles, take
+//! `a^n = (u^{n+1} − u^n)/dt` and `v^{n+1/2} = u^n + a^n·dt/2` (eq. 10); in this step's SPH sums
+//! they show the grid's new velocity `u^{n+1}`, the "late" value the paper notes (the grid has
+//! already been moved by the band this step; the band's continuity equation then sees where the
+//! grid is going, as a kick-then-drift pair would). MIXA particles
+//! take `v^{n+1/2} = (1 − β)·v_SPH^{n+1/2} + β·u^{n+1}(x)`, `β = (l − y)/(2h)` (eq. 11): the MAC
+//! part after the grid step, the SPH part after the leap-frog kick; the drift uses the blend.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::classes::grid_pressure;
+use super::sampler::Sampler;
+use super::Coupling;
+use crate::mac::MacGrid;
+use crate::particles::{ParticleClass, Particles};
+use crate::sph::Tait;
+
+/// Before the grid step: `u^n` at every MIXA/MIXB particle.
+pub fn sample_before(c: &mut Coupling, p: &Particles, grid: &MacGrid) {
+    let sampler = Sampler::new(grid);
+    let x = &p.x;
+    c.grid_before.resize(c.mix.len(), Vec3::ZERO);
+    c.mix
+        .par_iter()
+        .zip(c.grid_before.par_iter_mut())
+        .with_min_len(512)
+        .for_each(|(&i, u)| *u = sampler.velocity(x[i as usize].as_dvec3()).as_vec3());
+}
+
+/// After the grid step: eq. 10 for MIXB, and the MAC part `u^{n+1}` of the MIXA blend with its
+/// weight `β` (at the particle's height at time `n`).
+pub fn mixb_and_mac_part(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32) {
+    let layout = c.layout;
+    let sampler = Sampler::new(grid);
+    let n = c.mix.len();
+    c.grid_after.resize(n, Vec3::ZERO);
+    c.beta.resize(n, 0.0);
+    {
+        let x = &p.x;
+        let class = &p.class;
+        c.mix
+            .par_iter()
+            .zip(c.grid_after.par_iter_mut().zip(c.beta.par_iter_mut()))
+            .with_min_len(512)
+            .for_each(|(&i, (after, beta))| {
+                let i = i as usize;
+                *after = sampler.velocity(x[i].as_dvec3()).as_vec3();
+                *beta = if class[i] == ParticleClass::MixA {
+                    layout.beta(x[i].y)
+                } else {
+                    0.0
+                };
+            });
+    }
+    let inv_dt = if dt > 0.0 { 1.0 / dt } else { 0.0 };
+    for (k, &i) in c.mix.iter().enumerate() {
+        let i = i as usize;
+        if p.class[i] == ParticleClass::MixB {
+            let (u0, u1) = (c.grid_before[k], c.grid_after[k]);
+            p.v[i] = u1;
+            p.v_half[i] = 0.5 * (u0 + u1);
+            p.a[i] = (u1 - u0) * inv_dt;
+        }
+    }
+}
+
+/// After the leap-frog: the SPH part of eq. 11 for MIXA. The kick gave `v_SPH^{n+1/2}` and the
+/// drift moved the particle with it; the blend replaces the velocity and corrects the drift by
+/// `dt·(v_blend − v_SPH)`.
+pub fn blend(c: &Coupling, p: &mut Particles, dt: f32) {
+    for (k, &i) in c.mix.iter().enumerate() {
+        let i = i as usize;
+        if p.class[i] != ParticleClass::MixA {
+            continue;
+        }
+        let beta = c.beta[k];
+        let v_sph = p.v_half[i];
+        let v = (1.0 - beta) * v_sph + beta * c.grid_after[k];
+        p.x[i] += (v - v_sph) * dt;
+        p.v_half[i] = v;
+    }
+}
+
+/// After the SPH step: MIXB pressure from the grid at the new positions (`ρ0·p/ρ`), density by
+/// the inverse of eq. 6. MIXA keeps its continuity density; its pressure follows from eq. 6 in
+/// the next step's pressure stage.
+pub fn mixb_pressure_density(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait) {
+    let t = *tait;
+    let x = &p.x;
+    let class = &p.class;
+    // `beta` is free after the blend: reuse it for the pressures.
+    c.beta.resize(c.mix.len(), 0.0);
+    c.mix
+        .par_iter()
+        .zip(c.beta.par_iter_mut())
+        .with_min_len(512)
+        .for_each(|(&i, out)| {
+            let i = i as usize;
+            *out = if class[i] == ParticleClass::MixB {
+                grid_pressure(grid, &t, x[i])
+            } else {
+                0.0
+            };
+        });
+    for (k, &i) in c.mix.iter().enumerate() {
+        let i = i as usize;
+        if p.class[i] == ParticleClass::MixB {
+            let pr = c.beta[k];
+            p.p[i] = pr;
+            p.rho[i] = t.density(pr);
+        }
+    }
+}

@@ -1,0 +1,358 @@
+//! Where the layers and the shortened MAC mesh sit (figure 3 of the paper), derived once from
+//! the scene and checked before any step runs.
+//!
+//! From the surface down, by height `y`:
+//! - SPH: `y ≥ l`;
+//! - MIXA: `l − 2h ≤ y < l`;
+//! - MIXB: `l − 4h ≤ y < l − 2h`;
+//! - MAC: `y < l − 4h`.
+//!
+//! The MAC mesh spans the container's floor and side walls and stops at the top of row
+//! `j + 1` (rows counted from 1 at the floor). Rows `j` and `j + 1` are prescribed (eq. 9): their
+//! cell centres are the fixed nodes that take `u, v, w, p` from SPH interpolation. Row `j` is the
+//! lowest row whose centre is at or above `l`, so every particle within `2h` of a node is above
+//! `l − 2h`: SPH-treated (SPH or MIXA), as the paper requires. Rows below `j` are fluid and hold
+//! the MAC bulk and the MIXB band.
+
+use glam::{DVec3, Vec3};
+
+use crate::observe::Layers;
+use crate::particles::ParticleClass;
+use crate::scene::{Mode, SceneSpec};
+
+/// The layer heights and the mesh of a mixed run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layout {
+    /// Initial free surface: the top of the highest box block standing on the floor, metres.
+    pub surface: f32,
+    /// The SPH/MIXA limit `l`, metres.
+    pub limit: f32,
+    /// Smoothing length `h`, metres (the bands are `2h` high).
+    pub h: f32,
+    /// MAC cell edge, metres.
+    pub cell: f64,
+    /// Lower corner of the mesh (the container's), metres.
+    pub origin: DVec3,
+    /// Interior cells of the mesh, `[nx, j + 1, nz]`.
+    pub dims: [usize; 3],
+    /// The prescribed row `j` (1-based; row `j + 1` is prescribed too).
+    pub row: usize,
+}
+
+/// A scene whose mixed layout cannot be built: the field at fault and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayoutError {
+    /// Dotted field path in the scene file, e.g. `mixed.depth`.
+    pub field: String,
+    pub message: String,
+}
+
+fn fail<T>(field: &str, message: String) -> Result<T, LayoutError> {
+    Err(LayoutError {
+        field: field.to_string(),
+        message,
+    })
+}
+
+/// The initial free surface: the top of the highest `box` block whose bottom lies on the
+/// container's floor (within half a particle spacing). `None` without such a block.
+pub fn initial_surface(spec: &SceneSpec) -> Option<f32> {
+    let floor = spec.container.min[1];
+    let s = spec.particles.spacing;
+    spec.blocks
+        .iter()
+        .filter_map(|b| b.box_.as_ref())
+        .filter(|bx| bx.min[1] <= floor + 0.5 * s)
+        .map(|bx| bx.max[1])
+        .reduce(f32::max)
+}
+
+/// Whether `n` is within 10⁻³ of a whole number (and at least 1).
+fn whole(n: f64) -> Option<usize> {
+    let r = n.round();
+    ((n - r).abs() <= 1e-3 * r.max(1.0) && r >= 1.0).then_some(r as usize)
+}
+
+/// The MAC cell edge of a mixed run: `[mac] cell_size`, or else the edge closest to 2.5 particle
+/// spacings, between 2 and 3, that divides the container's `x` and `z` sides into whole cells.
+pub fn mixed_cell_size(spec: &SceneSpec) -> Result<f64, LayoutError> {
+    let c = spec.container.aabb();
+    let (lx, lz) = (c.size().x as f64, c.size().z as f64);
+    let s = spec.particles.spacing as f64;
+    if let Some(cell) = spec.mac.cell_size {
+        if whole(lx / cell).is_none() || whole(lz / cell).is_none() {
+            return fail(
+                "mac.cell_size",
+                format!(
+                    "{cell} m does not divide the container's x and z sides ({lx} m, {lz} m) \
+                     into whole cells; the MAC mesh must meet the side walls"
+                ),
+            );
+        }
+        return Ok(cell);
+    }
+    let lo = (lx / (3.0 * s)).ceil().max(1.0) as usize;
+    let hi = (lx / (2.0 * s)).floor() as usize;
+    let best = (lo..=hi.max(lo))
+        .map(|n| lx / n as f64)
+        .filter(|&cell| {
+            cell >= 2.0 * s - 1e-9 && cell <= 3.0 * s + 1e-9 && whole(lz / cell).is_some()
+        })
+        .min_by(|a, b| (a - 2.5 * s).abs().total_cmp(&(b - 2.5 * s).abs()));
+    if let Some(cell) = best {
+        return Ok(cell);
+    }
+    fail(
+        "mac.cell_size",
+        format!(
+            "no cell edge between 2 and 3 particle spacings ({} m, {} m) divides the container's \
+             x and z sides ({lx} m, {lz} m); give `[mac] cell_size`",
+            2.0 * s,
+            3.0 * s
+        ),
+    )
+}
+
+impl Layout {
+    /// The layout of `spec` in mixed mode, or the field that prevents it.
+    pub fn from_spec(spec: &SceneSpec) -> Result<Layout, LayoutError> {
+        let Some(mixed) = &spec.mixed else {
+            return fail(
+                "mode",
+                "mode \"mixed\" needs a `[mixed]` table giving the SPH/MIXA limit: \
+                 `limit = <height, m>` or `depth = <metres below the initial free surface>`"
+                    .into(),
+            );
+        };
+        let Some(surface) = initial_surface(spec) else {
+            return fail(
+                "mixed",
+                "the mixed model needs liquid at rest on the floor (a `box` block standing on \
+                 the container's floor): its top is the initial free surface under which the MAC \
+                 bulk lies"
+                    .into(),
+            );
+        };
+        let (limit, field) = match (mixed.limit, mixed.depth) {
+            (Some(_), Some(_)) => {
+                return fail(
+                    "mixed.depth",
+                    "give either `limit` or `depth`, not both".into(),
+                )
+            }
+            (None, None) => {
+                return fail(
+                    "mixed",
+                    "give the SPH/MIXA limit: `limit = <height, m>` or `depth = <metres below \
+                     the initial free surface>`"
+                        .into(),
+                )
+            }
+            (Some(l), None) => (l, "mixed.limit"),
+            (None, Some(d)) => {
+                if !(d.is_finite() && d > 0.0) {
+                    return fail(
+                        "mixed.depth",
+                        format!("must be a positive depth in metres, got {d}"),
+                    );
+                }
+                (surface - d, "mixed.depth")
+            }
+        };
+        if !limit.is_finite() {
+            return fail(field, format!("the limit must be finite, got {limit}"));
+        }
+        let h = spec.particles.h();
+        let cell = mixed_cell_size(spec)?;
+        let c = spec.container.aabb();
+        let floor = c.min.y;
+        if limit >= surface {
+            return fail(
+                field,
+                format!(
+                    "the SPH/MIXA limit l = {limit} m must lie below the initial free surface \
+                     ({surface} m)"
+                ),
+            );
+        }
+        if limit - 4.0 * h <= floor {
+            return fail(
+                field,
+                format!(
+                    "the limit l = {limit} m leaves no room for the MIXA and MIXB bands (4h = {} m) \
+                     above the floor ({floor} m): raise it above {} m",
+                    4.0 * h,
+                    floor + 4.0 * h
+                ),
+            );
+        }
+        if cell > 4.0 * h as f64 + 1e-9 {
+            return fail(
+                "mac.cell_size",
+                format!(
+                    "{cell} m is larger than 4h = {} m: the MIXB band would reach into the \
+                     prescribed rows",
+                    4.0 * h
+                ),
+            );
+        }
+        // Row j: the lowest whose centre is at or above l.
+        let rel = (limit - floor) as f64 / cell;
+        let row = ((rel + 0.5).ceil() as usize).max(2);
+        let top_node = floor as f64 + (row as f64 + 0.5) * cell;
+        if top_node + 2.0 * h as f64 > surface as f64 + 1e-6 {
+            return fail(
+                field,
+                format!(
+                    "the mesh's top nodes (row {} at y = {top_node:.4} m) need 2h = {} m of liquid \
+                     above them for the SPH interpolation (eq. 9), but the surface is at {surface} \
+                     m: lower the limit to at most {:.4} m (or use a smaller `mac.cell_size`)",
+                    row + 1,
+                    2.0 * h,
+                    limit as f64 - (top_node + 2.0 * h as f64 - surface as f64)
+                ),
+            );
+        }
+        let height = (row + 1) as f64 * cell;
+        if height > c.size().y as f64 + 1e-6 {
+            return fail(
+                field,
+                format!(
+                    "the MAC mesh ({} rows of {cell} m) would be taller than the container",
+                    row + 1
+                ),
+            );
+        }
+        let nx = whole(c.size().x as f64 / cell).unwrap_or(1);
+        let nz = whole(c.size().z as f64 / cell).unwrap_or(1);
+        Ok(Layout {
+            surface,
+            limit,
+            h,
+            cell,
+            origin: c.min.as_dvec3(),
+            dims: [nx, row + 1, nz],
+            row,
+        })
+    }
+
+    /// The class a particle at height `y` belongs to.
+    #[inline(always)]
+    pub fn class_of(&self, y: f32) -> ParticleClass {
+        if y >= self.limit {
+            ParticleClass::Sph
+        } else if y >= self.limit - 2.0 * self.h {
+            ParticleClass::MixA
+        } else if y >= self.limit - 4.0 * self.h {
+            ParticleClass::MixB
+        } else {
+            ParticleClass::Mac
+        }
+    }
+
+    /// The MIXA blend weight `β = (l − y)/(2h)`, clamped to `[0, 1]` (eq. 11).
+    #[inline(always)]
+    pub fn beta(&self, y: f32) -> f32 {
+        ((self.limit - y) / (2.0 * self.h)).clamp(0.0, 1.0)
+    }
+
+    /// Height of the node row `j` (the lowest prescribed row's centres), metres.
+    pub fn node_height(&self) -> f64 {
+        self.origin.y + (self.row as f64 - 0.5) * self.cell
+    }
+
+    /// The layer boundaries and the mesh's box, for frames.
+    pub fn layers(&self) -> Layers {
+        let n = DVec3::new(
+            self.dims[0] as f64,
+            self.dims[1] as f64,
+            self.dims[2] as f64,
+        );
+        Layers {
+            sph_mixa: self.limit,
+            mixa_mixb: self.limit - 2.0 * self.h,
+            mixb_mac: self.limit - 4.0 * self.h,
+            grid_bounds: crate::geometry::Aabb::new(
+                self.origin.as_vec3(),
+                (self.origin + n * self.cell).as_vec3(),
+            ),
+        }
+    }
+}
+
+/// Checks the mode-specific requirements of a scene: `mac` (closed, completely filled domain;
+/// whole cells) and `mixed` (the layout). Returns the field at fault.
+pub fn check_mode(spec: &SceneSpec) -> Result<(), LayoutError> {
+    match spec.mode {
+        Mode::Sph => Ok(()),
+        Mode::Mixed => Layout::from_spec(spec).map(|_| ()),
+        Mode::Mac => check_filled(spec),
+    }
+}
+
+/// `mode = "mac"` runs closed, completely filled domains (no free surface): every point of the
+/// particle lattice in the container's fluid region must lie in a block, and the cell edge must
+/// divide the container into whole cells (so markers and walls meet the mesh).
+fn check_filled(spec: &SceneSpec) -> Result<(), LayoutError> {
+    let c = spec.container.aabb();
+    let size = c.size();
+    let cell = spec
+        .mac
+        .cell_size
+        .unwrap_or(size.min_element() as f64 / 32.0);
+    for (a, name) in ["x", "y", "z"].iter().enumerate() {
+        if whole(size[a] as f64 / cell).is_none() {
+            return fail(
+                "mac.cell_size",
+                format!(
+                    "cell edge {cell} m does not divide the container's {name} side ({} m) into \
+                     whole cells; mode \"mac\" needs the mesh to fill the container",
+                    size[a]
+                ),
+            );
+        }
+    }
+    let s = spec.particles.spacing;
+    let n = (size / s).round().as_ivec3().max(glam::IVec3::ONE);
+    let solids: Vec<_> = spec.solids.iter().map(|b| b.aabb()).collect();
+    let blocks: Vec<_> = spec
+        .blocks
+        .iter()
+        .map(|b| (b.box_.map(|bx| bx.aabb()), b.sphere))
+        .collect();
+    let mut empty = 0usize;
+    let mut total = 0usize;
+    let mut first = None;
+    for kz in 0..n.z {
+        for ky in 0..n.y {
+            for kx in 0..n.x {
+                let x = c.min + (Vec3::new(kx as f32, ky as f32, kz as f32) + 0.5) * s;
+                if solids.iter().any(|so| so.contains_strict(x, 0.0)) {
+                    continue;
+                }
+                total += 1;
+                let filled = blocks.iter().any(|(bx, sp)| match (bx, sp) {
+                    (Some(bx), _) => bx.contains(x),
+                    (None, Some(sp)) => (x - Vec3::from(sp.center)).length() <= sp.radius,
+                    _ => false,
+                });
+                if !filled {
+                    empty += 1;
+                    first.get_or_insert(x);
+                }
+            }
+        }
+    }
+    if empty > 0 {
+        return fail(
+            "mode",
+            format!(
+                "mode \"mac\" is for closed, completely filled domains (no free surface), but \
+                 {empty} of {total} lattice points of the container lie in no block (the first at \
+                 {:?}); make the blocks fill the container",
+                first.map(|p| p.to_array()).unwrap_or_default()
+            ),
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,72 @@
+//! MIXB and MAC particles are markers: the grid moves them, second order in time, never into a
+//! solid cell.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::sampler::Sampler;
+use super::Coupling;
+use crate::mac::MacGrid;
+use crate::particles::{ParticleClass, Particles};
+
+/// Move this step's markers through the grid's current velocity field by `dt`, second order in
+/// time (explicit midpoint). A move that would end outside an open cell, or span more than half
+/// a cell, is left to [`MacGrid::advect_markers`] (substeps, sliding along walls). MAC markers
+/// take the velocity that moved them (`v = v^{n+1/2}`, `a = 0`); MIXB particles keep the
+/// eq. 10 velocities set before the SPH step.
+pub fn advect(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32) {
+    let sampler = Sampler::new(grid);
+    let h = grid.cell_size();
+    let dt64 = dt as f64;
+    let x = &p.x;
+    c.marker_x.resize(c.markers.len(), Vec3::ZERO);
+    c.marker_v.resize(c.markers.len(), Vec3::ZERO);
+    c.markers
+        .par_iter()
+        .zip(c.marker_x.par_iter_mut().zip(c.marker_v.par_iter_mut()))
+        .with_min_len(1024)
+        .for_each(|(&i, (xo, vo))| {
+            let x0 = x[i as usize];
+            let xd = x0.as_dvec3();
+            let v1 = sampler.velocity(xd);
+            let v2 = sampler.velocity(xd + 0.5 * dt64 * v1);
+            let target = (xd + dt64 * v2).as_vec3();
+            if v2.abs().max_element() * dt64 < 0.5 * h && grid.is_open(target.as_dvec3()) {
+                *xo = target;
+                *vo = v2.as_vec3();
+            } else {
+                let mut m = x0;
+                grid.advect_markers(std::slice::from_mut(&mut m), dt64);
+                *xo = m;
+                *vo = if dt > 0.0 { (m - x0) / dt } else { Vec3::ZERO };
+            }
+        });
+    for ((&i, &xn), &v) in c.markers.iter().zip(&c.marker_x).zip(&c.marker_v) {
+        let i = i as usize;
+        if p.class[i] == ParticleClass::Mac {
+            p.v_half[i] = v;
+            p.v[i] = v;
+            p.a[i] = Vec3::ZERO;
+        }
+        p.x[i] = xn;
+    }
+}
+
+/// `mode = "mac"`: every particle is a marker. `old` is scratch for the previous positions.
+pub fn advect_all(p: &mut Particles, grid: &MacGrid, dt: f32, old: &mut Vec<Vec3>) {
+    old.clear();
+    old.extend_from_slice(&p.x);
+    grid.advect_markers(&mut p.x, dt as f64);
+    let inv_dt = if dt > 0.0 { 1.0 / dt } else { 0.0 };
+    p.x.par_iter()
+        .zip(old.par_iter())
+        .zip(p.v_half.par_iter_mut().zip(p.v.par_iter_mut()))
+        .zip(p.a.par_iter_mut())
+        .with_min_len(4096)
+        .for_each(|(((x, x0), (vh, v)), a)| {
+            let vel = (*x - *x0) * inv_dt;
+            *vh = vel;
+            *v = vel;
+            *a = Vec3::ZERO;
+        });
+}

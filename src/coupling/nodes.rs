@@ -1,0 +1,111 @@
+//! Grid ← particles (eq. 9): the fixed nodes of the shortened mesh's two prescribed rows take
+//! `u, v, w, p` by SPH interpolation; the grid averages the velocities onto its staggered faces
+//! (the faces between its fluid and the prescribed rows are its interface condition) and sets the
+//! level of its pressure from theirs (see the module [`super`] on why not a Dirichlet value).
+//! SPH carries `p`, the grid `p/ρ0`.
+//!
+//! The nodes are the prescribed cells' centres. They never move: their neighbour cells in the
+//! SPH grid are found once, at construction; they take no part in the SPH sums.
+
+use glam::{DVec3, IVec3, Vec3, Vec3A};
+use rayon::prelude::*;
+
+use crate::mac::MacGrid;
+use crate::particles::Particles;
+use crate::sph::grid::{CellLayout, NeighbourGrid};
+use crate::sph::kernel::Kernel;
+
+/// One node: a prescribed cell of the grid.
+#[derive(Clone, Copy, Debug)]
+pub struct Node {
+    /// The prescribed cell `(i, j, k)`.
+    pub cell: [usize; 3],
+    /// Its centre, metres.
+    pub x: Vec3,
+    /// The SPH neighbour-grid cell holding it (its 27 cells around are the candidates).
+    coords: IVec3,
+}
+
+/// The nodes and their last values.
+#[derive(Clone, Debug)]
+pub struct Nodes {
+    pub nodes: Vec<Node>,
+    /// Per node: interpolated velocity (m/s) and kinematic pressure `p/ρ0` (m²/s²).
+    pub values: Vec<(DVec3, f64)>,
+    /// Per node: `Σ V_j W_qj`, the liquid fraction at the node (1 in the bulk).
+    pub fraction: Vec<f32>,
+}
+
+impl Nodes {
+    /// The nodes of every prescribed cell of `grid`, located in the SPH cell layout.
+    pub fn new(grid: &mut MacGrid, layout: &CellLayout) -> Self {
+        let nodes: Vec<Node> = grid
+            .prescribed_cells()
+            .into_iter()
+            .map(|c| {
+                let x = grid.cell_center(c[0], c[1], c[2]).as_vec3();
+                Node {
+                    cell: c,
+                    x,
+                    coords: layout.coords(x),
+                }
+            })
+            .collect();
+        let n = nodes.len();
+        Self {
+            nodes,
+            values: vec![(DVec3::ZERO, 0.0); n],
+            fraction: vec![0.0; n],
+        }
+    }
+
+    /// Eq. 9, Shepard-normalised: `A_q = Σ V_j A_j W_qj / Σ V_j W_qj` over the SPH-treated
+    /// particles within `2h` (`V_j = m_j/ρ_j`), for `A ∈ {u, v, w, p/ρ0}`; then the values go to
+    /// the grid's prescribed cells. A node without neighbours (the surface has left it) takes rest
+    /// and `p = 0`.
+    pub fn update(
+        &mut self,
+        kernel: &Kernel,
+        sph_grid: &NeighbourGrid,
+        p: &Particles,
+        rho0: f32,
+        grid: &mut MacGrid,
+    ) {
+        let k = *kernel;
+        let inv_rho0 = 1.0 / rho0;
+        self.nodes
+            .par_iter()
+            .zip(self.values.par_iter_mut().zip(self.fraction.par_iter_mut()))
+            .with_min_len(16)
+            .for_each(|(node, (val, frac))| {
+                let xq = Vec3A::from(node.x);
+                let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
+                sph_grid.runs_around(node.coords, |run| {
+                    for &j in &sph_grid.sorted[run] {
+                        let j = j as usize;
+                        if !p.class[j].is_sph_treated() {
+                            continue;
+                        }
+                        let r2 = (xq - Vec3A::from(p.x[j])).length_squared();
+                        if r2 >= k.support2 {
+                            continue;
+                        }
+                        let w = p.mass[j] / p.rho[j] * k.w(r2.sqrt());
+                        sw += w;
+                        sv += Vec3A::from(p.v[j]) * w;
+                        sp += p.p[j] * w;
+                    }
+                });
+                *frac = sw;
+                *val = if sw > 0.0 {
+                    (Vec3::from(sv / sw).as_dvec3(), (sp / sw * inv_rho0) as f64)
+                } else {
+                    (DVec3::ZERO, 0.0)
+                };
+            });
+        for (node, &(v, pk)) in self.nodes.iter().zip(&self.values) {
+            let [i, j, kk] = node.cell;
+            grid.set_prescribed_cell(i, j, kk, v, pk);
+        }
+    }
+}

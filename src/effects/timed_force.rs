@@ -1,0 +1,54 @@
+//! An animator's timed force: a uniform acceleration on the SPH-treated particles of one set,
+//! on during `[start, end)` of simulated time (the scene's `[[force]]`). The work it does is
+//! accumulated, so energy budgets can account for it.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use crate::particles::ParticleClass;
+
+#[derive(Clone, Debug)]
+pub struct TimedForce {
+    /// Name of the particle set it pushes.
+    pub set: String,
+    /// Membership bit of that set.
+    pub bit: u64,
+    /// Acceleration, m/s².
+    pub accel: Vec3,
+    /// Simulated times it starts and ends, seconds.
+    pub start: f64,
+    pub end: f64,
+}
+
+impl TimedForce {
+    /// Whether the force acts at time `t`.
+    pub fn active(&self, t: f64) -> bool {
+        t >= self.start && t < self.end
+    }
+
+    /// Add the acceleration to the set's SPH-treated particles; return the power it delivers,
+    /// `Σ m_i a·v_i` (W), with `v` the whole-step velocities.
+    pub fn apply(
+        &self,
+        a: &mut [Vec3],
+        v: &[Vec3],
+        mass: &[f32],
+        sets: &[u64],
+        class: &[ParticleClass],
+    ) -> f64 {
+        let (acc, bit) = (self.accel, self.bit);
+        a.par_iter_mut()
+            .zip(v.par_iter().zip(mass.par_iter()))
+            .zip(sets.par_iter().zip(class.par_iter()))
+            .with_min_len(4096)
+            .map(|((a, (v, &m)), (&s, c))| {
+                if s & bit != 0 && c.is_sph_treated() {
+                    *a += acc;
+                    m as f64 * acc.dot(*v) as f64
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    }
+}
