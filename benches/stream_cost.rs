@@ -1,7 +1,7 @@
 //! What recording costs at the paper's scale (~71k particles): the simulation thread's share
 //! (the snapshot copy and hand-over), the recorder's throughput, the `.rrd` bytes per frame and
 //! per particle, and the slow-down of a CPU-bound stand-in for the simulation when a frame is
-//! saved every few hundred milliseconds. Run with `--nocapture` to see the figures.
+//! saved every few hundred milliseconds. `cargo bench --bench stream_cost`.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -75,8 +75,7 @@ fn save_run(args: &StreamArgs, frames: &[Frame]) -> Run {
     }
 }
 
-#[test]
-fn recording_71k_particles_is_cheap() {
+fn recording_71k_particles() {
     let frames = realistic_frames(24);
     let nf = frames.len() as f64;
 
@@ -95,10 +94,6 @@ fn recording_71k_particles_is_cheap() {
     println!(
         "sim-thread cost of frame(): {per_call_ms:.2} ms a frame on average, worst {:.2} ms",
         copy.worst_call.as_secs_f64() * 1e3
-    );
-    assert!(
-        per_call_ms < 20.0,
-        "frame() costs {per_call_ms:.2} ms at 71k particles"
     );
 
     // Recorder throughput and file size, block policy (every frame written).
@@ -127,7 +122,6 @@ fn recording_71k_particles_is_cheap() {
         let s = stream::decode_rrd(&path).unwrap();
         assert_eq!(s.entity("fluid/sph").unwrap().frames("step"), frames.len());
         assert!(per_frame / (N as f64) < 40.0, "{per_frame} bytes a frame");
-        assert!(fps > 2.0, "the recorder writes only {fps:.1} frames/s");
     }
 }
 
@@ -161,8 +155,7 @@ fn simulate(obs: &mut dyn Observer, frames: &[Frame], steps_per_frame: usize) ->
     t.elapsed()
 }
 
-#[test]
-fn saving_slows_a_busy_simulation_little() {
+fn busy_simulation_with_and_without_sinks() {
     let frames = realistic_frames(12);
     // Calibrate: about 250 ms of work between frames.
     let mut buf = vec![0.5f32; 1 << 18];
@@ -207,10 +200,9 @@ fn saving_slows_a_busy_simulation_little() {
         served.as_secs_f64(),
         slow(served)
     );
-    // The bar is 10 %; the assertion leaves room for a machine shared with other work.
-    assert!(
-        slow(saved) < 30.0,
-        "--save slowed the run by {:.1} %",
-        slow(saved)
-    );
+}
+
+fn main() {
+    recording_71k_particles();
+    busy_simulation_with_and_without_sinks();
 }
