@@ -64,6 +64,9 @@ pub struct Particles {
     pub class: Vec<ParticleClass>,
     /// Bit `k` set when the particle belongs to particle set `k`.
     pub sets: Vec<u64>,
+    /// Markers the grid moves only every few steps (deep MAC markers, mixed mode): simulated time
+    /// since their position was last advanced, seconds. 0 for every other particle.
+    pub lag: Vec<f32>,
 }
 
 impl Particles {
@@ -87,6 +90,7 @@ impl Particles {
         self.mass.push(mass);
         self.class.push(ParticleClass::Sph);
         self.sets.push(sets);
+        self.lag.push(0.0);
     }
 
     /// Reorder every array by `order` (new index `k` takes old index `order[k]`).
@@ -109,6 +113,7 @@ impl Particles {
         apply(&mut self.mass, order, &mut scratch.f32s);
         apply(&mut self.class, order, &mut scratch.classes);
         apply(&mut self.sets, order, &mut scratch.u64s);
+        apply(&mut self.lag, order, &mut scratch.f32s);
     }
 }
 

@@ -302,6 +302,9 @@ impl World {
                         e.message
                     ))
                 })?;
+                // The bulk is the same liquid as the band: the grid diffuses at least as much as
+                // the SPH particles' artificial viscosity does.
+                let nu = coupling::grid_viscosity(spec);
                 let mut grid = MacGrid::with_dims(lay.origin, lay.cell, lay.dims, &spec.mac, nu)
                     .map_err(grid_err)?;
                 for so in &walls.solids {
@@ -309,7 +312,7 @@ impl World {
                 }
                 grid.set_prescribed_row(lay.row);
                 grid.set_velocity_interface(true);
-                let nodes = coupling::nodes::Nodes::new(&mut grid, &layout);
+                let nodes = coupling::nodes::Nodes::new(&mut grid, lay.row, &layout);
                 (
                     Some(MacState::new(grid, body)),
                     Some(Coupling::new(lay, nodes)),
@@ -519,11 +522,12 @@ impl World {
                 let g = &m.grid;
                 let d = g.dims();
                 format!(
-                    "mac grid {}×{}×{} cells of {} m, poisson {:?} to {:e}",
+                    "mac grid {}×{}×{} cells of {} m, ν = {:.3e} m²/s, poisson {:?} to {:e}",
                     d[0],
                     d[1],
                     d[2],
                     g.cell_size(),
+                    g.viscosity(),
                     g.params().poisson,
                     g.params().tolerance
                 )
@@ -679,10 +683,14 @@ impl World {
             (Stage::Classify, Some(c)) => {
                 coupling::classes::classify(c, p, &mac.grid, &self.tait);
             }
-            (Stage::Nodes, Some(c)) => {
-                c.nodes
-                    .update(&self.kernel, &self.grid, p, self.tait.rho0, &mut mac.grid)
-            }
+            (Stage::Nodes, Some(c)) => c.nodes.update(
+                &self.kernel,
+                &self.grid,
+                p,
+                self.tait.rho0,
+                &mut mac.grid,
+                mac.body_accel,
+            ),
             (Stage::MacStep, c) => {
                 if let Some(c) = c {
                     coupling::from_grid::sample_before(c, p, &mac.grid);
@@ -693,7 +701,7 @@ impl World {
                 coupling::from_grid::mixb_and_mac_part(c, p, &mac.grid, dt)
             }
             (Stage::MixaBlend, Some(c)) => coupling::from_grid::blend(c, p, dt),
-            (Stage::Markers, Some(c)) => coupling::markers::advect(c, p, &mac.grid, dt),
+            (Stage::Markers, Some(c)) => coupling::markers::advect(c, p, &mac.grid, dt, self.step),
             (Stage::Markers, None) => {
                 coupling::markers::advect_all(p, &mac.grid, dt, &mut self.marker_scratch)
             }
@@ -900,6 +908,15 @@ impl World {
                 |a, b| (a.0.max(b.0), a.1 + b.1, a.2 + b.2),
             );
         (max, if n > 0 { sum / n as f64 } else { 0.0 })
+    }
+
+    /// The fastest particle's speed at the whole step, m/s.
+    pub fn max_speed(&self) -> f32 {
+        self.particles
+            .v
+            .par_iter()
+            .map(|v| v.length())
+            .reduce(|| 0.0, f32::max)
     }
 
     /// Kinetic energy `Σ ½ m |v|²` at the whole step, joules.

@@ -28,16 +28,6 @@ fn hydrostatic_tank_settles_to_rho_g_depth() {
     );
 
     let speed_scale = (g * h0).sqrt();
-    let vmax = world
-        .particles
-        .v
-        .iter()
-        .map(|v| v.length())
-        .fold(0.0f32, f32::max);
-    assert!(
-        vmax < 0.05 * speed_scale,
-        "fastest particle {vmax} m/s against sqrt(gH) = {speed_scale} m/s"
-    );
 
     // The interior pressure field, layer by layer: particles further than 2h from the
     // side walls and the floor and deeper than 2h, binned by depth in layers one spacing thick;
@@ -56,14 +46,7 @@ fn hydrostatic_tank_settles_to_rho_g_depth() {
             world.step().expect("step");
         }
         samples += 1;
-        vmax = vmax.max(
-            world
-                .particles
-                .v
-                .iter()
-                .map(|v| v.length())
-                .fold(0.0f32, f32::max),
-        );
+        vmax = vmax.max(world.max_speed());
         for (x, p) in world.particles.x.iter().zip(&world.particles.p) {
             let depth = surface - x.y;
             let interior = depth > margin

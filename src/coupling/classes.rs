@@ -40,8 +40,9 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
             .zip(p.class.par_iter_mut())
             .zip(p.p.par_iter_mut().zip(p.rho.par_iter_mut()))
             .zip(p.drho.par_iter_mut().zip(c.in_sums.par_iter_mut()))
+            .zip(p.lag.par_iter_mut())
             .with_min_len(4096)
-            .map(|(((x, class), (pr, rho)), (drho, inc))| {
+            .map(|((((x, class), (pr, rho)), (drho, inc)), lag)| {
                 let new = layout.class_of(x.y);
                 *inc = new.in_sph_sums();
                 let old = *class;
@@ -53,6 +54,11 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
                     *pr = pg;
                     *rho = t.density(pg);
                     *drho = 0.0;
+                    if new != ParticleClass::MixB {
+                        // Straight into the SPH-treated classes (a two-band jump): its position
+                        // is taken as current from now on.
+                        *lag = 0.0;
+                    }
                 }
                 *class = new;
                 1

@@ -20,16 +20,21 @@ use crate::mac::MacGrid;
 use crate::particles::{ParticleClass, Particles};
 use crate::sph::Tait;
 
-/// Before the grid step: `u^n` at every MIXA/MIXB particle.
+/// Before the grid step: `u^n` at every MIXB particle (eq. 10 needs it; MIXA does not).
 pub fn sample_before(c: &mut Coupling, p: &Particles, grid: &MacGrid) {
     let sampler = Sampler::new(grid);
-    let x = &p.x;
+    let (x, class) = (&p.x, &p.class);
     c.grid_before.resize(c.mix.len(), Vec3::ZERO);
     c.mix
         .par_iter()
         .zip(c.grid_before.par_iter_mut())
         .with_min_len(512)
-        .for_each(|(&i, u)| *u = sampler.velocity(x[i as usize].as_dvec3()).as_vec3());
+        .for_each(|(&i, u)| {
+            let i = i as usize;
+            if class[i] == ParticleClass::MixB {
+                *u = sampler.velocity(x[i].as_dvec3()).as_vec3();
+            }
+        });
 }
 
 /// After the grid step: eq. 10 for MIXB, and the MAC part `u^{n+1}` of the MIXA blend with its

@@ -9,39 +9,61 @@ use super::Coupling;
 use crate::mac::MacGrid;
 use crate::particles::{ParticleClass, Particles};
 
-/// Move this step's markers through the grid's current velocity field by `dt`, second order in
-/// time (explicit midpoint). A move that would end outside an open cell, or span more than half
-/// a cell, is left to [`MacGrid::advect_markers`] (substeps, sliding along walls). MAC markers
-/// take the velocity that moved them (`v = v^{n+1/2}`, `a = 0`); MIXB particles keep the
-/// eq. 10 velocities set before the SPH step.
-pub fn advect(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32) {
+/// MAC markers are moved every this many steps, a fixed share of them (by stable id) each step,
+/// by the time since their last move; MIXB particles, SPH neighbours, every step.
+pub const MARKER_CADENCE: u64 = 4;
+
+/// Move this step's markers through the grid's current velocity field, second order in time
+/// (explicit midpoint): every MIXB particle by `dt`, and the MAC markers whose turn it is
+/// ([`MARKER_CADENCE`]) by `dt` plus the time since their last move (`Particles::lag`); the
+/// others only age. A move is at most a few SPH steps long, far less than a cell: one that would
+/// end outside an open cell, or span more than half a cell, is left to
+/// [`MacGrid::advect_markers`] (substeps, sliding along walls). Moved MAC markers take the
+/// velocity that moved them (`v = v^{n+1/2}`, `a = 0`); MIXB particles keep the eq. 10
+/// velocities set before the SPH step.
+pub fn advect(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step: u64) {
+    let turn = step % MARKER_CADENCE;
+    c.moving.clear();
+    for &i in &c.markers {
+        let iu = i as usize;
+        if p.class[iu] == ParticleClass::MixB || p.id[iu] as u64 % MARKER_CADENCE == turn {
+            c.moving.push(i);
+        } else {
+            p.lag[iu] += dt;
+        }
+    }
     let sampler = Sampler::new(grid);
     let h = grid.cell_size();
-    let dt64 = dt as f64;
-    let x = &p.x;
-    c.marker_x.resize(c.markers.len(), Vec3::ZERO);
-    c.marker_v.resize(c.markers.len(), Vec3::ZERO);
-    c.markers
+    let (x, lag) = (&p.x, &p.lag);
+    c.marker_x.resize(c.moving.len(), Vec3::ZERO);
+    c.marker_v.resize(c.moving.len(), Vec3::ZERO);
+    c.moving
         .par_iter()
         .zip(c.marker_x.par_iter_mut().zip(c.marker_v.par_iter_mut()))
         .with_min_len(1024)
         .for_each(|(&i, (xo, vo))| {
             let x0 = x[i as usize];
+            let span = dt + lag[i as usize];
+            let t = span as f64;
             let xd = x0.as_dvec3();
             let v1 = sampler.velocity(xd);
-            let v2 = sampler.velocity(xd + 0.5 * dt64 * v1);
-            let target = (xd + dt64 * v2).as_vec3();
-            if v2.abs().max_element() * dt64 < 0.5 * h && grid.is_open(target.as_dvec3()) {
+            let v2 = sampler.velocity(xd + 0.5 * t * v1);
+            let target = (xd + t * v2).as_vec3();
+            if v2.abs().max_element() * t < 0.5 * h && grid.is_open(target.as_dvec3()) {
                 *xo = target;
                 *vo = v2.as_vec3();
             } else {
                 let mut m = x0;
-                grid.advect_markers(std::slice::from_mut(&mut m), dt64);
+                grid.advect_markers(std::slice::from_mut(&mut m), t);
                 *xo = m;
-                *vo = if dt > 0.0 { (m - x0) / dt } else { Vec3::ZERO };
+                *vo = if span > 0.0 {
+                    (m - x0) / span
+                } else {
+                    Vec3::ZERO
+                };
             }
         });
-    for ((&i, &xn), &v) in c.markers.iter().zip(&c.marker_x).zip(&c.marker_v) {
+    for ((&i, &xn), &v) in c.moving.iter().zip(&c.marker_x).zip(&c.marker_v) {
         let i = i as usize;
         if p.class[i] == ParticleClass::Mac {
             p.v_half[i] = v;
@@ -49,6 +71,7 @@ pub fn advect(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32) {
             p.a[i] = Vec3::ZERO;
         }
         p.x[i] = xn;
+        p.lag[i] = 0.0;
     }
 }
 

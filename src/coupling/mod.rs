@@ -30,7 +30,11 @@
 //!   inverse of eq. 6;
 //! - MIXA density follows the continuity equation like SPH, its pressure eq. 6;
 //! - the SPH step is `dt` of the SPH particles (acoustic limit); the grid takes the same `dt`,
-//!   in substeps only when its own stability limit is smaller.
+//!   in substeps only when its own stability limit is smaller;
+//! - the grid's kinematic viscosity is the larger of `fluid.viscosity` and the effective viscosity
+//!   of the SPH particles' artificial viscosity, `α·h·c0/10` ([`grid_viscosity`]): the bulk is the
+//!   same liquid as the band, and with water's 10⁻⁶ m²/s the grid's waves were visibly less damped
+//!   than the pure-SPH run's (surface gauges up to 13 mm apart on the coarse drop after 0.7 s);
 
 mod layout;
 
@@ -45,6 +49,21 @@ pub use layout::{check_mode, initial_surface, mixed_cell_size, Layout, LayoutErr
 use glam::{DVec3, Vec3};
 
 use crate::mac::{MacGrid, MacStepStats};
+use crate::scene::{SceneSpec, ViscositySpec};
+
+/// The MAC grid's kinematic viscosity in a mixed run, m²/s: the larger of `fluid.viscosity` and
+/// `α·h·c0/10`, the effective viscosity of Monaghan's artificial viscosity in 3D, when the scene
+/// declares it.
+pub fn grid_viscosity(spec: &SceneSpec) -> f64 {
+    let nu = spec.fluid.viscosity as f64;
+    match spec.effects.viscosity {
+        Some(ViscositySpec::Artificial { alpha }) => {
+            let sph = alpha as f64 * spec.particles.h() as f64 * spec.fluid.c0() as f64 / 10.0;
+            nu.max(sph)
+        }
+        None => nu,
+    }
+}
 
 /// The MAC grid of a `mac` or `mixed` run and what its last step did.
 #[derive(Debug)]
@@ -139,7 +158,9 @@ pub struct Coupling {
     pub(crate) grid_after: Vec<Vec3>,
     /// `β` of the `mix` particles at the start of the step (0 for MIXB).
     pub(crate) beta: Vec<f32>,
-    /// Marker positions and velocities after the marker pass, in `markers` order.
+    /// The markers moved this step (indices).
+    pub(crate) moving: Vec<u32>,
+    /// Marker positions and velocities after the marker pass, in `moving` order.
     pub(crate) marker_x: Vec<Vec3>,
     pub(crate) marker_v: Vec<Vec3>,
     /// Particles that changed class in the last classification.
@@ -157,6 +178,7 @@ impl Coupling {
             grid_before: Vec::new(),
             grid_after: Vec::new(),
             beta: Vec::new(),
+            moving: Vec::new(),
             marker_x: Vec::new(),
             marker_v: Vec::new(),
             transitions: 0,

@@ -4,8 +4,11 @@
 //! level of its pressure from theirs (see the module [`super`] on why not a Dirichlet value).
 //! SPH carries `p`, the grid `p/ρ0`.
 //!
-//! The nodes are the prescribed cells' centres. They never move: their neighbour cells in the
-//! SPH grid are found once, at construction; they take no part in the SPH sums.
+//! The nodes are the centres of the lower prescribed row's cells. They never move: their
+//! neighbour cells in the SPH grid are found once, at construction; they take no part in the SPH
+//! sums. The upper prescribed row (there only so that the grid has given faces above the lower
+//! one) copies the velocity of the node below and its pressure less `g·h`: under a velocity
+//! interface none of its values reaches the fluid cells.
 
 use glam::{DVec3, IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
@@ -29,7 +32,10 @@ pub struct Node {
 /// The nodes and their last values.
 #[derive(Clone, Debug)]
 pub struct Nodes {
+    /// The lower prescribed row's cells, interpolated.
     pub nodes: Vec<Node>,
+    /// Per node: the upper prescribed row's cell above it.
+    above: Vec<Option<[usize; 3]>>,
     /// Per node: interpolated velocity (m/s) and kinematic pressure `p/ρ0` (m²/s²).
     pub values: Vec<(DVec3, f64)>,
     /// Per node: `Σ V_j W_qj`, the liquid fraction at the node (1 in the bulk).
@@ -37,11 +43,13 @@ pub struct Nodes {
 }
 
 impl Nodes {
-    /// The nodes of every prescribed cell of `grid`, located in the SPH cell layout.
-    pub fn new(grid: &mut MacGrid, layout: &CellLayout) -> Self {
-        let nodes: Vec<Node> = grid
-            .prescribed_cells()
-            .into_iter()
+    /// The nodes of the prescribed row `row` of `grid`, located in the SPH cell layout.
+    pub fn new(grid: &mut MacGrid, row: usize, layout: &CellLayout) -> Self {
+        let cells = grid.prescribed_cells();
+        let nodes: Vec<Node> = cells
+            .iter()
+            .copied()
+            .filter(|c| c[1] == row)
             .map(|c| {
                 let x = grid.cell_center(c[0], c[1], c[2]).as_vec3();
                 Node {
@@ -52,8 +60,16 @@ impl Nodes {
             })
             .collect();
         let n = nodes.len();
+        let above = nodes
+            .iter()
+            .map(|nd| {
+                let up = [nd.cell[0], nd.cell[1] + 1, nd.cell[2]];
+                cells.contains(&up).then_some(up)
+            })
+            .collect();
         Self {
             nodes,
+            above,
             values: vec![(DVec3::ZERO, 0.0); n],
             fraction: vec![0.0; n],
         }
@@ -70,6 +86,7 @@ impl Nodes {
         p: &Particles,
         rho0: f32,
         grid: &mut MacGrid,
+        body_accel: DVec3,
     ) {
         let k = *kernel;
         let inv_rho0 = 1.0 / rho0;
@@ -103,9 +120,13 @@ impl Nodes {
                     (DVec3::ZERO, 0.0)
                 };
             });
-        for (node, &(v, pk)) in self.nodes.iter().zip(&self.values) {
+        let step_up = body_accel.y * grid.cell_size();
+        for ((node, &(v, pk)), up) in self.nodes.iter().zip(&self.values).zip(&self.above) {
             let [i, j, kk] = node.cell;
             grid.set_prescribed_cell(i, j, kk, v, pk);
+            if let Some([i, j, kk]) = *up {
+                grid.set_prescribed_cell(i, j, kk, v, pk + step_up);
+            }
         }
     }
 }

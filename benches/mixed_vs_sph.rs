@@ -1,0 +1,161 @@
+//! `mixed` against `sph` on the same scene, same particles, same resolution, measured side by
+//! side in one run: the two worlds advance in turns of a few steps, whichever is behind in
+//! simulated time going next, so both see the same machine load. Reports wall time per simulated
+//! second and per step, per-stage times, and how close the surface gauges stay.
+//!
+//! `cargo bench --bench mixed_vs_sph -- [scene.toml] [seconds]` (default `drop.toml`, 0.5 s);
+//! with `MIXED_VS_SPH_SERIES=1` it also prints the gauge series, one row per sample.
+
+use std::path::Path;
+use std::time::Instant;
+
+use macsph::scene::{Mode, Scene};
+use macsph::world::World;
+
+/// Steps per turn.
+const TURN: usize = 10;
+/// Gauge sampling interval, simulated seconds.
+const SAMPLE: f64 = 0.02;
+
+struct Side {
+    world: World,
+    wall: f64,
+    steps: u64,
+    stage_ms: Vec<f64>,
+    /// Gauge heights at each sample time.
+    gauges: Vec<Vec<f32>>,
+    next_sample: f64,
+}
+
+impl Side {
+    fn new(path: &Path, mode: Mode) -> Side {
+        let mut scene = Scene::load(path).unwrap_or_else(|e| panic!("{e}"));
+        scene.spec.mode = mode;
+        scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
+        let world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
+        let n = world.stages().len();
+        let g = world.gauge_heights();
+        Side {
+            world,
+            wall: 0.0,
+            steps: 0,
+            stage_ms: vec![0.0; n],
+            gauges: vec![g],
+            next_sample: SAMPLE,
+        }
+    }
+
+    fn turn(&mut self, until: f64) {
+        for _ in 0..TURN {
+            if self.world.time >= until {
+                return;
+            }
+            let t0 = Instant::now();
+            self.world.step().unwrap_or_else(|e| panic!("{e}"));
+            self.wall += t0.elapsed().as_secs_f64();
+            self.steps += 1;
+            for (acc, ms) in self.stage_ms.iter_mut().zip(self.world.stage_ms()) {
+                *acc += ms;
+            }
+            if self.world.time >= self.next_sample - 1e-12 {
+                self.gauges.push(self.world.gauge_heights());
+                self.next_sample += SAMPLE;
+            }
+        }
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let scene = args.first().cloned().unwrap_or_else(|| "drop.toml".into());
+    let until: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(0.5);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(&scene);
+    let mut sph = Side::new(&path, Mode::Sph);
+    let mut mixed = Side::new(&path, Mode::Mixed);
+    let counts = mixed.world.class_counts();
+    println!(
+        "{scene}: {} particles; mixed classes at start: {} SPH, {} MIXA, {} MIXB, {} MAC ({} SPH-treated); until t = {until} s",
+        sph.world.len(),
+        counts[0],
+        counts[1],
+        counts[2],
+        counts[3],
+        counts[0] + counts[1]
+    );
+    while sph.world.time < until || mixed.world.time < until {
+        if sph.world.time <= mixed.world.time && sph.world.time < until {
+            sph.turn(until);
+        } else {
+            mixed.turn(until);
+        }
+    }
+    println!(
+        "{:<6} {:>8} {:>10} {:>12} {:>14}",
+        "mode", "steps", "wall s", "ms/step", "wall s/sim s"
+    );
+    for (name, s) in [("sph", &sph), ("mixed", &mixed)] {
+        println!(
+            "{name:<6} {:>8} {:>10.2} {:>12.2} {:>14.2}",
+            s.steps,
+            s.wall,
+            s.wall * 1e3 / s.steps as f64,
+            s.wall / s.world.time
+        );
+    }
+    println!(
+        "speed-up per simulated second: {:.3}×; per step: {:.3}×",
+        (sph.wall / sph.world.time) / (mixed.wall / mixed.world.time),
+        (sph.wall / sph.steps as f64) / (mixed.wall / mixed.steps as f64)
+    );
+    for (name, s) in [("sph", &sph), ("mixed", &mixed)] {
+        println!("{name} stages (mean ms/step):");
+        for (info, ms) in s.world.stages().iter().zip(&s.stage_ms) {
+            println!("    {:<22} {:>8.3}", info.stage.name(), ms / s.steps as f64);
+        }
+    }
+    let n = sph.gauges.len().min(mixed.gauges.len());
+    if std::env::var("MIXED_VS_SPH_SERIES").is_ok() {
+        let names: Vec<&str> = sph.world.gauges.iter().map(|g| g.name.as_str()).collect();
+        println!(
+            "t, {}",
+            names
+                .iter()
+                .map(|n| format!("{n}_sph, {n}_mixed"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        for i in 0..n {
+            let cols: Vec<String> = (0..names.len())
+                .map(|k| format!("{:.4}, {:.4}", sph.gauges[i][k], mixed.gauges[i][k]))
+                .collect();
+            println!("{:.2}, {}", i as f64 * SAMPLE, cols.join(", "));
+        }
+    }
+    for (k, g) in sph.world.gauges.iter().enumerate() {
+        let (mut worst, mut worst_rel, mut at) = (0.0f32, 0.0f32, 0.0);
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for i in 0..n {
+            let (a, b) = (sph.gauges[i][k], mixed.gauges[i][k]);
+            lo = lo.min(a);
+            hi = hi.max(a);
+            let d = (a - b).abs();
+            if d > worst {
+                worst = d;
+                at = i as f64 * SAMPLE;
+            }
+            worst_rel = worst_rel.max(d / a.max(1e-6));
+        }
+        println!(
+            "gauge {:<8} sph range [{lo:.4}, {hi:.4}] m; largest |mixed − sph| {:.2} mm at t = {at:.2} s = {:.2} % of the height, {:.1} % of the sph range",
+            g.name,
+            worst * 1e3,
+            worst_rel * 100.0,
+            100.0 * worst / (hi - lo).max(1e-6)
+        );
+    }
+}
