@@ -188,14 +188,6 @@ fn grid_metrics_appear_only_with_a_grid() {
     );
 }
 
-/// The 1-based line of the first line of `text` containing `needle`.
-fn line_of(text: &str, needle: &str) -> usize {
-    text.lines()
-        .position(|l| l.contains(needle))
-        .expect("needle")
-        + 1
-}
-
 /// A malformed `[mac]` table is refused with the file, the field as `mac.<field>` and its line.
 #[test]
 fn malformed_mac_sections_name_field_and_line() {
@@ -237,7 +229,7 @@ fn malformed_mac_sections_name_field_and_line() {
         assert_ne!(text, base);
         let e = Scene::parse(std::path::Path::new("scenes/bad_cavity.toml"), text.clone())
             .expect_err(field);
-        let line = line_of(&text, needle);
+        let line = common::line_of(&text, needle);
         let shown = e.to_string();
         assert_eq!(e.line, Some(line), "{shown}");
         assert!(
@@ -263,6 +255,10 @@ fn mac_mode_refuses_a_free_surface() {
     assert_ne!(text, base);
     let e = Scene::from_str(&text).expect_err("free surface");
     assert_eq!(e.field, "mode", "{e}");
-    assert_eq!(e.line, Some(line_of(&text, "mode = \"mac\"")), "{e}");
+    assert_eq!(
+        e.line,
+        Some(common::line_of(&text, "mode = \"mac\"")),
+        "{e}"
+    );
     assert!(e.message.contains("completely filled"), "{e}");
 }

@@ -29,14 +29,6 @@ fn parse(text: &str) -> Result<Scene, macsph::scene::SceneError> {
     Scene::parse(Path::new("scenes/test.toml"), text.to_string())
 }
 
-/// The 1-based line of the first occurrence of `needle` in `text`.
-fn line_of(text: &str, needle: &str) -> usize {
-    text.lines()
-        .position(|l| l.contains(needle))
-        .expect("needle")
-        + 1
-}
-
 #[test]
 fn the_reference_scene_is_valid() {
     parse(GOOD).expect("valid scene");
@@ -46,7 +38,7 @@ fn the_reference_scene_is_valid() {
 fn unknown_field_is_named_with_its_line() {
     let text = GOOD.replace("spacing = 0.05", "spacing = 0.05\nspacingg = 0.1");
     let e = parse(&text).unwrap_err();
-    assert_eq!(e.line, Some(line_of(&text, "spacingg")), "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "spacingg")), "{e}");
     let msg = e.to_string();
     assert!(
         msg.contains("spacingg") && msg.contains("scenes/test.toml"),
@@ -59,7 +51,11 @@ fn negative_spacing_is_refused_at_its_line() {
     let text = GOOD.replace("spacing = 0.05", "spacing = -0.05");
     let e = parse(&text).unwrap_err();
     assert_eq!(e.field, "particles.spacing");
-    assert_eq!(e.line, Some(line_of(&text, "spacing = -0.05")), "{e}");
+    assert_eq!(
+        e.line,
+        Some(common::line_of(&text, "spacing = -0.05")),
+        "{e}"
+    );
 }
 
 #[test]
@@ -68,7 +64,7 @@ fn block_outside_the_container_is_refused() {
     let e = parse(&text).unwrap_err();
     assert_eq!(e.field, "block[0]");
     assert!(e.to_string().contains("outside the container"), "{e}");
-    assert_eq!(e.line, Some(line_of(&text, "[[block]]")), "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "[[block]]")), "{e}");
 }
 
 #[test]
@@ -92,7 +88,11 @@ fn negative_viscosity_is_refused() {
 fn wrong_type_names_the_line() {
     let text = GOOD.replace("spacing = 0.05", "spacing = \"fine\"");
     let e = parse(&text).unwrap_err();
-    assert_eq!(e.line, Some(line_of(&text, "spacing = \"fine\"")), "{e}");
+    assert_eq!(
+        e.line,
+        Some(common::line_of(&text, "spacing = \"fine\"")),
+        "{e}"
+    );
     assert!(e.to_string().contains("spacing"), "{e}");
 }
 
@@ -100,7 +100,7 @@ fn wrong_type_names_the_line() {
 fn broken_toml_names_the_line() {
     let text = GOOD.replace("[particles]", "[particles");
     let e = parse(&text).unwrap_err();
-    assert_eq!(e.line, Some(line_of(&text, "[particles")), "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "[particles")), "{e}");
 }
 
 #[test]
@@ -123,7 +123,7 @@ fn duplicate_set_and_unknown_effect_are_refused() {
     let unknown = GOOD.replace("gravity = {}", "gravity = {}\nsurface_glue = { k = 1 }");
     let e = parse(&unknown).unwrap_err();
     assert!(e.to_string().contains("surface_glue"), "{e}");
-    assert_eq!(e.line, Some(line_of(&unknown, "surface_glue")));
+    assert_eq!(e.line, Some(common::line_of(&unknown, "surface_glue")));
 }
 
 #[test]
