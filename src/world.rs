@@ -205,8 +205,6 @@ pub struct World {
     coupling: Option<Coupling>,
     /// The scene's timed forces.
     forces: Vec<TimedForce>,
-    /// Power of the timed forces in the current step, W.
-    force_power: f64,
     /// Work done on the liquid by the timed forces so far, joules.
     pub scripted_work: f64,
     /// Previous marker positions (`mac` mode).
@@ -312,7 +310,9 @@ impl World {
                 }
                 grid.set_prescribed_row(lay.row);
                 grid.set_velocity_interface(true);
-                let nodes = coupling::nodes::Nodes::new(&mut grid, lay.row, &layout);
+                let nodes = coupling::nodes::Nodes::new(
+                    &mut grid, lay.row, &layout, &boundary, &kernel, rho0,
+                );
                 (
                     Some(MacState::new(grid, body)),
                     Some(Coupling::new(lay, nodes)),
@@ -373,7 +373,6 @@ impl World {
             mac,
             coupling,
             forces,
-            force_power: 0.0,
             scripted_work: 0.0,
             marker_scratch: Vec::new(),
             scene,
@@ -647,17 +646,19 @@ impl World {
             Stage::TimeStep => self.dt = self.choose_dt(),
             Stage::Integrate => {
                 self.integrate();
-                self.scripted_work += self.force_power * self.dt as f64;
-                self.force_power = 0.0;
-            }
-            Stage::Forces => {
-                let (t, p) = (self.time, &mut self.particles);
-                self.force_power = self
+                let (t, dt, p) = (self.time, self.dt, &self.particles);
+                self.scripted_work += self
                     .forces
                     .iter()
                     .filter(|f| f.active(t))
-                    .map(|f| f.apply(&mut p.a, &p.v, &p.mass, &p.sets, &p.class))
-                    .sum();
+                    .map(|f| f.work(&p.v_half, &p.mass, &p.sets, &p.class, dt))
+                    .sum::<f64>();
+            }
+            Stage::Forces => {
+                let (t, p) = (self.time, &mut self.particles);
+                for f in self.forces.iter().filter(|f| f.active(t)) {
+                    f.apply(&mut p.a, &p.sets, &p.class);
+                }
             }
             Stage::Classify
             | Stage::Nodes

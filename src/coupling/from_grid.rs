@@ -91,13 +91,15 @@ pub fn blend(c: &Coupling, p: &mut Particles, dt: f32) {
     }
 }
 
-/// After the SPH step: MIXB pressure from the grid at the new positions (`ρ0·p/ρ`), density by
-/// the inverse of eq. 6. MIXA keeps its continuity density; its pressure follows from eq. 6 in
-/// the next step's pressure stage.
+/// After the SPH step (the old values were needed in it): MIXB pressure from the grid at the new
+/// positions (`ρ0·p/ρ`), density by the inverse of eq. 6. MIXA keeps its continuity density; its
+/// pressure follows from eq. 6 in the next step's pressure stage. (Blending the MIXA density
+/// towards the grid's, like its velocity, was tried: it pulled the band's pressure towards the
+/// grid's hydrostatic one every step and fed a slow rise of the band, 0.6 J over 0.75 s on the
+/// coarse drop, so it is not done.)
 pub fn mixb_pressure_density(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait) {
     let t = *tait;
-    let x = &p.x;
-    let class = &p.class;
+    let (x, class) = (&p.x, &p.class);
     // `beta` is free after the blend: reuse it for the pressures.
     c.beta.resize(c.mix.len(), 0.0);
     c.mix

@@ -8,11 +8,20 @@
 //! - MAC: `y < l − 4h`.
 //!
 //! The MAC mesh spans the container's floor and side walls and stops at the top of row
-//! `j + 1` (rows counted from 1 at the floor). Rows `j` and `j + 1` are prescribed (eq. 9): their
-//! cell centres are the fixed nodes that take `u, v, w, p` from SPH interpolation. Row `j` is the
-//! lowest row whose centre is at or above `l`, so every particle within `2h` of a node is above
-//! `l − 2h`: SPH-treated (SPH or MIXA), as the paper requires. Rows below `j` are fluid and hold
-//! the MAC bulk and the MIXB band.
+//! `j + 1` (rows counted from 1 at the floor). Rows `j` and `j + 1` are prescribed (eq. 9): the
+//! centres of row `j` are the fixed nodes that take `u, v, w, p` from SPH interpolation. The paper
+//! asks that every particle within `2h` of a node be SPH-treated (SPH or MIXA); here row `j` is
+//! the lowest row whose centre is at least `2h` above `l`, so the nodes see pure SPH particles
+//! only. The stricter choice keeps the MIXA particles, whose velocity is blended towards the
+//! grid's, out of the values the grid is given. With the nodes at `l` (MIXA in their support), the
+//! coarse drop (`tests/mixed_scenes.rs`) grew a jet in a corner column after 1 s: the grid took
+//! the column's upward velocity from the nodes, moved the MIXB particles under it up, the MIXA
+//! particles above were squeezed to 5× the hydrostatic pressure and pushed themselves off the
+//! MIXB particles (which do not yield), faster again at the nodes; node velocities reached 3 m/s
+//! and the kinetic energy rose by about 3 J in 0.1 s. With the nodes `2h` above `l` the same run keeps
+//! dissipating (7.3 J lost by 2 s, pure SPH 8.1 J).
+//! Rows below `j` are fluid and hold the MAC bulk, the MIXB and MIXA bands and the bottom of the
+//! SPH band.
 
 use glam::{DVec3, Vec3};
 
@@ -196,20 +205,21 @@ impl Layout {
                 ),
             );
         }
-        // Row j: the lowest whose centre is at or above l.
-        let rel = (limit - floor) as f64 / cell;
+        // Row j: the lowest whose centre is at least 2h above l, so that a node's kernel holds
+        // pure SPH particles only (see the module documentation).
+        let rel = (limit + 2.0 * h - floor) as f64 / cell;
         let row = ((rel + 0.5).ceil() as usize).max(2);
-        let top_node = floor as f64 + (row as f64 + 0.5) * cell;
-        if top_node + 2.0 * h as f64 > surface as f64 + 1e-6 {
+        let node = floor as f64 + (row as f64 - 0.5) * cell;
+        if node + 2.0 * h as f64 > surface as f64 + 1e-6 {
             return fail(
                 field,
                 format!(
-                    "the mesh's top nodes (row {} at y = {top_node:.4} m) need 2h = {} m of liquid \
-                     above them for the SPH interpolation (eq. 9), but the surface is at {surface} \
-                     m: lower the limit to at most {:.4} m (or use a smaller `mac.cell_size`)",
-                    row + 1,
+                    "the mesh's nodes (row {row} at y = {node:.4} m, the lowest cell centres 2h \
+                     above the limit) need 2h = {} m of liquid above them for the SPH \
+                     interpolation (eq. 9), but the surface is at {surface} m: lower the limit \
+                     to at most {:.4} m (or use a smaller `mac.cell_size`)",
                     2.0 * h,
-                    limit as f64 - (top_node + 2.0 * h as f64 - surface as f64)
+                    limit as f64 - (node + 2.0 * h as f64 - surface as f64)
                 ),
             );
         }

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use crate::mac::MacGrid;
 use crate::particles::Particles;
+use crate::sph::boundary::Boundary;
 use crate::sph::grid::{CellLayout, NeighbourGrid};
 use crate::sph::kernel::Kernel;
 
@@ -38,13 +39,26 @@ pub struct Nodes {
     above: Vec<Option<[usize; 3]>>,
     /// Per node: interpolated velocity (m/s) and kinematic pressure `p/ρ0` (m²/s²).
     pub values: Vec<(DVec3, f64)>,
-    /// Per node: `Σ V_j W_qj`, the liquid fraction at the node (1 in the bulk).
+    /// Per node: the liquid fraction `φ_q = Σ V_j W_qj` over the SPH-treated particles plus the
+    /// walls' share (1 in the bulk, also next to a wall; below 1 where the surface comes near).
     pub fraction: Vec<f32>,
+    /// Per node: the walls' share `Σ_b (ψ_b/ρ0) W_qb` of the fraction (the walls do not move).
+    wall_fraction: Vec<f32>,
+    /// Whether `values` hold a first interpolation.
+    started: bool,
 }
 
 impl Nodes {
-    /// The nodes of the prescribed row `row` of `grid`, located in the SPH cell layout.
-    pub fn new(grid: &mut MacGrid, row: usize, layout: &CellLayout) -> Self {
+    /// The nodes of the prescribed row `row` of `grid`, located in the SPH cell layout, with the
+    /// walls' share of their liquid fraction.
+    pub fn new(
+        grid: &mut MacGrid,
+        row: usize,
+        layout: &CellLayout,
+        boundary: &Boundary,
+        kernel: &Kernel,
+        rho0: f32,
+    ) -> Self {
         let cells = grid.prescribed_cells();
         let nodes: Vec<Node> = cells
             .iter()
@@ -67,18 +81,43 @@ impl Nodes {
                 cells.contains(&up).then_some(up)
             })
             .collect();
+        let wall_fraction = nodes
+            .iter()
+            .map(|nd| {
+                let mut f = 0.0f32;
+                boundary
+                    .grid
+                    .runs_around(boundary.grid.layout.coords(nd.x), |run| {
+                        for b in &boundary.packed[run] {
+                            let r2 = (nd.x - Vec3::from(b.truncate())).length_squared();
+                            if r2 < kernel.support2 {
+                                f += b.w / rho0 * kernel.w(r2.sqrt());
+                            }
+                        }
+                    });
+                f
+            })
+            .collect();
         Self {
             nodes,
             above,
             values: vec![(DVec3::ZERO, 0.0); n],
             fraction: vec![0.0; n],
+            wall_fraction,
+            started: false,
         }
     }
 
     /// Eq. 9, Shepard-normalised: `A_q = Σ V_j A_j W_qj / Σ V_j W_qj` over the SPH-treated
     /// particles within `2h` (`V_j = m_j/ρ_j`), for `A ∈ {u, v, w, p/ρ0}`; then the values go to
-    /// the grid's prescribed cells. A node without neighbours (the surface has left it) takes rest
-    /// and `p = 0`.
+    /// the grid's prescribed cells.
+    ///
+    /// Where a wave or a crater brings the surface near a node, few particles are left in its
+    /// support and their average is no longer the liquid's state there (on the coarse drop, one
+    /// splash particle's 2 m/s became the interface velocity and pumped energy into the bulk).
+    /// So a node's new value is `φ·A_q + (1 − φ)·A_q^old` with `φ` its liquid fraction (clamped
+    /// to 1): a covered node takes the SPH value, an exposed one keeps its last value until
+    /// liquid returns.
     pub fn update(
         &mut self,
         kernel: &Kernel,
@@ -90,11 +129,13 @@ impl Nodes {
     ) {
         let k = *kernel;
         let inv_rho0 = 1.0 / rho0;
+        let started = self.started;
         self.nodes
             .par_iter()
             .zip(self.values.par_iter_mut().zip(self.fraction.par_iter_mut()))
+            .zip(self.wall_fraction.par_iter())
             .with_min_len(16)
-            .for_each(|(node, (val, frac))| {
+            .for_each(|((node, (val, frac)), &wall)| {
                 let xq = Vec3A::from(node.x);
                 let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
                 sph_grid.runs_around(node.coords, |run| {
@@ -113,13 +154,15 @@ impl Nodes {
                         sp += p.p[j] * w;
                     }
                 });
-                *frac = sw;
-                *val = if sw > 0.0 {
-                    (Vec3::from(sv / sw).as_dvec3(), (sp / sw * inv_rho0) as f64)
-                } else {
-                    (DVec3::ZERO, 0.0)
-                };
+                let phi = (sw + wall).min(1.0);
+                *frac = sw + wall;
+                if sw > 0.0 {
+                    let new = (Vec3::from(sv / sw).as_dvec3(), (sp / sw * inv_rho0) as f64);
+                    let w = if started { phi as f64 } else { 1.0 };
+                    *val = (val.0 + (new.0 - val.0) * w, val.1 + (new.1 - val.1) * w);
+                }
             });
+        self.started = true;
         let step_up = body_accel.y * grid.cell_size();
         for ((node, &(v, pk)), up) in self.nodes.iter().zip(&self.values).zip(&self.above) {
             let [i, j, kk] = node.cell;

@@ -26,25 +26,38 @@ impl TimedForce {
         t >= self.start && t < self.end
     }
 
-    /// Add the acceleration to the set's SPH-treated particles; return the power it delivers,
-    /// `Σ m_i a·v_i` (W), with `v` the whole-step velocities.
-    pub fn apply(
+    /// Add the acceleration to the set's SPH-treated particles.
+    pub fn apply(&self, a: &mut [Vec3], sets: &[u64], class: &[ParticleClass]) {
+        let (acc, bit) = (self.accel, self.bit);
+        a.par_iter_mut()
+            .zip(sets.par_iter().zip(class.par_iter()))
+            .with_min_len(4096)
+            .for_each(|(a, (&s, c))| {
+                if s & bit != 0 && c.is_sph_treated() {
+                    *a += acc;
+                }
+            });
+    }
+
+    /// The work done in a leap-frog step of `dt` on the particles it pushed, `Σ m_i a·v_i·dt`
+    /// with `v` the half-step velocity that drifts them (force times displacement), J.
+    pub fn work(
         &self,
-        a: &mut [Vec3],
-        v: &[Vec3],
+        v_half: &[Vec3],
         mass: &[f32],
         sets: &[u64],
         class: &[ParticleClass],
+        dt: f32,
     ) -> f64 {
         let (acc, bit) = (self.accel, self.bit);
-        a.par_iter_mut()
-            .zip(v.par_iter().zip(mass.par_iter()))
+        v_half
+            .par_iter()
+            .zip(mass.par_iter())
             .zip(sets.par_iter().zip(class.par_iter()))
             .with_min_len(4096)
-            .map(|((a, (v, &m)), (&s, c))| {
+            .map(|((v, &m), (&s, c))| {
                 if s & bit != 0 && c.is_sph_treated() {
-                    *a += acc;
-                    m as f64 * acc.dot(*v) as f64
+                    m as f64 * acc.dot(*v) as f64 * dt as f64
                 } else {
                     0.0
                 }
