@@ -22,6 +22,9 @@ struct Side {
     wall: f64,
     steps: u64,
     stage_ms: Vec<f64>,
+    /// The grid's own stage times (momentum, Poisson, projection), seconds, and Poisson
+    /// iterations, summed over steps.
+    grid: [f64; 4],
     /// Gauge heights at each sample time.
     gauges: Vec<Vec<f32>>,
     next_sample: f64,
@@ -40,6 +43,7 @@ impl Side {
             wall: 0.0,
             steps: 0,
             stage_ms: vec![0.0; n],
+            grid: [0.0; 4],
             gauges: vec![g],
             next_sample: SAMPLE,
         }
@@ -56,6 +60,12 @@ impl Side {
             self.steps += 1;
             for (acc, ms) in self.stage_ms.iter_mut().zip(self.world.stage_ms()) {
                 *acc += ms;
+            }
+            if let Some(st) = self.world.mac_stats() {
+                self.grid[0] += st.time_momentum;
+                self.grid[1] += st.time_poisson;
+                self.grid[2] += st.time_projection;
+                self.grid[3] += st.poisson_iterations as f64;
             }
             if self.world.time >= self.next_sample - 1e-12 {
                 self.gauges.push(self.world.gauge_heights());
@@ -116,6 +126,16 @@ fn main() {
         println!("{name} stages (mean ms/step):");
         for (info, ms) in s.world.stages().iter().zip(&s.stage_ms) {
             println!("    {:<22} {:>8.3}", info.stage.name(), ms / s.steps as f64);
+        }
+        if s.grid[3] > 0.0 {
+            let per = |x: f64| x * 1e3 / s.steps as f64;
+            println!(
+                "    (grid: momentum {:.3}, poisson {:.3}, projection {:.3} ms/step; {:.1} Poisson iterations/step)",
+                per(s.grid[0]),
+                per(s.grid[1]),
+                per(s.grid[2]),
+                s.grid[3] / s.steps as f64
+            );
         }
     }
     let n = sph.gauges.len().min(mixed.gauges.len());

@@ -936,6 +936,21 @@ impl World {
         })
     }
 
+    /// Elastic energy held in the compression of the liquid (eq. 6), joules: `Σ m_i e(ρ_i)` over
+    /// the particles whose density evolves (every class but the MAC markers, whose density is
+    /// the grid's). A weakly compressible liquid released from rest gives some of it back as
+    /// kinetic energy, so an energy budget counts it at the start.
+    pub fn elastic_energy(&self) -> f64 {
+        let p = &self.particles;
+        let t = self.tait;
+        p.rho
+            .par_iter()
+            .zip(p.mass.par_iter().zip(p.class.par_iter()))
+            .filter(|(_, (_, c))| **c != ParticleClass::Mac)
+            .map(|(&r, (&m, _))| m as f64 * t.elastic_energy(r))
+            .sum()
+    }
+
     /// Total mass, kg.
     pub fn total_mass(&self) -> f64 {
         self.particles.mass.par_iter().map(|&m| m as f64).sum()

@@ -13,8 +13,8 @@ use crate::particles::{ParticleClass, Particles};
 /// by the time since their last move; MIXB particles, SPH neighbours, every step.
 pub const MARKER_CADENCE: u64 = 4;
 
-/// Move this step's markers through the grid's current velocity field, second order in time
-/// (explicit midpoint): every MIXB particle by `dt`, and the MAC markers whose turn it is
+/// Move this step's markers through the grid's velocity field, second order in time: every MIXB
+/// particle by `dt` with its eq. 10 velocity, and the MAC markers whose turn it is
 /// ([`MARKER_CADENCE`]) by `dt` plus the time since their last move (`Particles::lag`); the
 /// others only age. A move is at most a few SPH steps long, far less than a cell: one that would
 /// end outside an open cell, or span more than half a cell, is left to
@@ -34,7 +34,7 @@ pub fn advect(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step
     }
     let sampler = Sampler::new(grid);
     let h = grid.cell_size();
-    let (x, lag) = (&p.x, &p.lag);
+    let (x, lag, v_half, class) = (&p.x, &p.lag, &p.v_half, &p.class);
     c.marker_x.resize(c.moving.len(), Vec3::ZERO);
     c.marker_v.resize(c.moving.len(), Vec3::ZERO);
     c.moving
@@ -42,16 +42,25 @@ pub fn advect(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step
         .zip(c.marker_x.par_iter_mut().zip(c.marker_v.par_iter_mut()))
         .with_min_len(1024)
         .for_each(|(&i, (xo, vo))| {
-            let x0 = x[i as usize];
-            let span = dt + lag[i as usize];
+            let i = i as usize;
+            let x0 = x[i];
+            let span = dt + lag[i];
             let t = span as f64;
             let xd = x0.as_dvec3();
-            let v1 = sampler.velocity(xd);
-            let v2 = sampler.velocity(xd + 0.5 * t * v1);
-            let target = (xd + t * v2).as_vec3();
-            if v2.abs().max_element() * t < 0.5 * h && grid.is_open(target.as_dvec3()) {
+            // A MIXB particle drifts with its eq. 10 velocity `½(u^n + u^{n+1})` at `x^n`, the
+            // velocity its SPH neighbours saw (trapezoidal in time; the path's spatial change
+            // within one acoustic step, far under a cell, is second order and neglected). A MAC
+            // marker, moved every few steps, takes the explicit midpoint.
+            let v = if class[i] == ParticleClass::MixB {
+                v_half[i].as_dvec3()
+            } else {
+                let v1 = sampler.velocity(xd);
+                sampler.velocity(xd + 0.5 * t * v1)
+            };
+            let target = (xd + t * v).as_vec3();
+            if v.abs().max_element() * t < 0.5 * h && grid.is_open(target.as_dvec3()) {
                 *xo = target;
-                *vo = v2.as_vec3();
+                *vo = v.as_vec3();
             } else {
                 let mut m = x0;
                 grid.advect_markers(std::slice::from_mut(&mut m), t);

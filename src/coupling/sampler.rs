@@ -40,11 +40,13 @@ impl<'a> Sampler<'a> {
         let mut cent = [(0usize, 0.0f64); 3];
         for b in 0..3 {
             let hi = (self.n[b] + 1) as f64;
+            // Clamped to `≥ 0` (NaN casts to 0 too): the cast is the floor, without the libm
+            // call `floor` is on baseline x86-64.
             let f = r[b].clamp(0.0, hi);
-            let i = (f.floor() as usize).min(self.n[b]);
+            let i = (f as usize).min(self.n[b]);
             face[b] = (i, f - i as f64);
             let f = (r[b] + 0.5).clamp(0.0, hi);
-            let i = (f.floor() as usize).min(self.n[b]);
+            let i = (f as usize).min(self.n[b]);
             cent[b] = (i, f - i as f64);
         }
         DVec3::new(

@@ -13,7 +13,9 @@ impl MacGrid {
         let mut t = [0.0; 3];
         for b in 0..3 {
             let x = f[b].clamp(0.0, (self.n[b] + 1) as f64);
-            let i = (x.floor() as usize).min(self.n[b]);
+            // `x ≥ 0` (or NaN, which `as` maps to 0 as well): the cast is the floor, without
+            // the libm call `floor` is on baseline x86-64.
+            let i = (x as usize).min(self.n[b]);
             i0[b] = i;
             t[b] = x - i as f64;
         }

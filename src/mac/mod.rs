@@ -382,7 +382,7 @@ impl MacGrid {
             if r[a].is_nan() || r[a] < 0.0 {
                 return None;
             }
-            let i = r[a].floor() as usize + 1;
+            let i = r[a] as usize + 1; // r ≥ 0: the cast is the floor
             if i > self.n[a] {
                 return None;
             }

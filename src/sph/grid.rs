@@ -42,8 +42,9 @@ impl CellLayout {
     /// Integer cell coordinates of `p`, clamped into the grid.
     #[inline(always)]
     pub fn coords(&self, p: Vec3) -> IVec3 {
-        let c = ((p - self.origin) * self.inv_cell).floor();
-        // NaN maps to 0 through `as`, then the clamp keeps it in range.
+        // Truncation differs from the floor only on (−1, 0), which the clamp sends to 0 either
+        // way (no libm `floorf` call on baseline x86-64); NaN maps to 0 through `as`.
+        let c = (p - self.origin) * self.inv_cell;
         IVec3::new(c.x as i32, c.y as i32, c.z as i32).clamp(IVec3::ZERO, self.dims - IVec3::ONE)
     }
 

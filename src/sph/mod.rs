@@ -26,6 +26,19 @@ pub struct Tait {
 }
 
 impl Tait {
+    /// Elastic energy per unit mass stored in compressing the liquid from `ρ0` to `rho`, J/kg:
+    /// `e(ρ) = ∫_{ρ0}^{ρ} p/ρ'² dρ'` for eq. 6, in closed form
+    /// `P0·[(ρ⁶ − ρ0⁶)/(6ρ0⁷) + 1/ρ − 1/ρ0]`; 0 at or below `ρ0` when tension is clamped.
+    pub fn elastic_energy(&self, rho: f32) -> f64 {
+        let (rho0, p0) = (self.rho0 as f64, self.p0 as f64);
+        let r = if self.clamp_negative {
+            (rho as f64).max(rho0)
+        } else {
+            rho as f64
+        };
+        p0 * ((r.powi(6) - rho0.powi(6)) / (6.0 * rho0.powi(7)) + 1.0 / r - 1.0 / rho0)
+    }
+
     #[inline(always)]
     pub fn pressure(&self, rho: f32) -> f32 {
         let r = rho / self.rho0;
