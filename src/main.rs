@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
 
+use macsph::control;
 use macsph::metrics::CsvObserver;
 use macsph::observe::Observer;
 use macsph::run::{self, Ending, RunOptions};
@@ -55,6 +56,16 @@ struct RunArgs {
     /// No progress bar and no summary.
     #[arg(long)]
     quiet: bool,
+    /// Read animator commands from standard input, one reply line each on standard output
+    /// (`help` lists them). Hides the progress bar.
+    #[arg(long)]
+    console: bool,
+    /// Listen for animator commands on a TCP port: `PORT` (on 127.0.0.1) or `HOST:PORT`.
+    #[arg(long, value_name = "ADDR")]
+    control: Option<String>,
+    /// Start paused, waiting for `resume` or `step` (needs --console or --control).
+    #[arg(long)]
+    paused: bool,
     #[command(flatten)]
     stream: StreamArgs,
 }
@@ -157,6 +168,27 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
     if let Some(o) = stream::open(&args.stream)? {
         outputs.push(o);
     }
+    // Live control: the console and the TCP port feed one channel the run drains each step.
+    if args.paused && !args.console && args.control.is_none() {
+        anyhow::bail!("--paused needs --console or --control: nothing could resume the run");
+    }
+    let mut _server = None;
+    if args.console || args.control.is_some() {
+        let (remote, inbox) = control::channel();
+        if let Some(addr) = &args.control {
+            let addr = control::tcp::parse_addr(addr).map_err(anyhow::Error::msg)?;
+            let server = control::tcp::ControlServer::bind(addr, remote.clone())
+                .map_err(|e| anyhow::anyhow!("cannot listen on {addr}: {e}"))?;
+            eprintln!("control port listening on {}", server.local_addr());
+            _server = Some(server);
+        }
+        if args.console {
+            control::console::spawn(remote)?;
+            eprintln!("console: type `help` for the commands");
+        }
+        world.attach_control(inbox);
+        world.control.set_paused(args.paused);
+    }
     // Ctrl-C stops after the current step, so every observer is finished and a recording
     // opens with every frame written so far; a second Ctrl-C exits at once.
     let stop = Arc::new(AtomicBool::new(false));
@@ -164,7 +196,7 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
     let opts = RunOptions {
         until: args.until,
         steps: args.steps,
-        progress: !args.quiet,
+        progress: !args.quiet && !args.console,
         stop: Some(stop),
     };
     let mut observers: Vec<&mut dyn Observer> = outputs

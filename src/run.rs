@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::control::{self, Gate};
 use crate::metrics;
 use crate::observe::{Frame, LogLevel, Observer, RunInfo};
 use crate::world::{BlowUp, World};
@@ -95,7 +96,7 @@ pub fn frame(world: &World, with_velocities: bool) -> Frame {
         classes: p.class.clone(),
         set_bits: p.sets.clone(),
         layers: world.layers(),
-        forces: Vec::new(),
+        forces: control::arrows(world),
     }
 }
 
@@ -189,8 +190,25 @@ fn run_inner(
             }
             break;
         }
+        // Commands are drained here, and a paused run waits here, between two steps.
+        let gate = control::gate(world, opts.stop.as_deref());
+        forward_log(world, observers);
+        if gate != Gate::Step {
+            ending = Ending::Stopped;
+            let why = if gate == Gate::Quit {
+                "run ended by a `quit` command"
+            } else {
+                "run stopped on request while paused"
+            };
+            for o in observers.iter_mut() {
+                o.log(world.step, world.time, LogLevel::Warn, why);
+            }
+            break;
+        }
         let t0 = Instant::now();
-        world.step().map_err(RunError::BlowUp)?;
+        let stepped = world.step();
+        forward_log(world, observers);
+        stepped.map_err(RunError::BlowUp)?;
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         if wants_metrics {
             let row = metrics::row(world, wall_ms);
@@ -211,6 +229,8 @@ fn run_inner(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    // Live sources are told the run has ended.
+    world.control.close();
     Ok(RunSummary {
         steps: world.step - start_step,
         sim_time: world.time,
@@ -218,4 +238,13 @@ fn run_inner(
         frames,
         ending,
     })
+}
+
+/// Hand the control channel's log lines to every observer.
+fn forward_log(world: &mut World, observers: &mut [&mut dyn Observer]) {
+    for l in world.control.take_log() {
+        for o in observers.iter_mut() {
+            o.log(l.step, l.time, l.level, &l.text);
+        }
+    }
 }

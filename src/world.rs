@@ -8,8 +8,9 @@ use std::time::Instant;
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
+use crate::control::{self, Controller, Param};
 use crate::coupling::{self, Coupling, Layout, MacState};
-use crate::effects::TimedForce;
+use crate::effects::timed_force;
 use crate::effects::{ArtificialViscosity, DensityDiffusion, Gravity, NoDensityTerm, NoPairTerm};
 use crate::geometry::Aabb;
 use crate::mac::{MacGrid, MacStepStats};
@@ -203,9 +204,10 @@ pub struct World {
     mac: Option<MacState>,
     /// The coupling's state (`mixed` mode).
     coupling: Option<Coupling>,
-    /// The scene's timed forces.
-    forces: Vec<TimedForce>,
-    /// Work done on the liquid by the timed forces so far, joules.
+    /// The animator's control state: the scene's force script, live commands, active forces
+    /// ([`crate::control`]).
+    pub control: Controller,
+    /// Work done on the SPH-treated liquid by the animator's forces so far, joules.
     pub scripted_work: f64,
     /// Previous marker positions (`mac` mode).
     marker_scratch: Vec<Vec3>,
@@ -319,22 +321,7 @@ impl World {
                 )
             }
         };
-        let forces = spec
-            .forces
-            .iter()
-            .map(|f| TimedForce {
-                set: f.set.clone(),
-                bit: 1u64
-                    << spec
-                        .blocks
-                        .iter()
-                        .position(|b| b.name == f.set)
-                        .expect("validated force set"),
-                accel: Vec3::from(f.acceleration),
-                start: f.start,
-                end: f.end,
-            })
-            .collect();
+        let control = Controller::from_scene(spec);
 
         let params = SphParams {
             spacing: s,
@@ -372,7 +359,7 @@ impl World {
             force_next_dt: None,
             mac,
             coupling,
-            forces,
+            control,
             scripted_work: 0.0,
             marker_scratch: Vec::new(),
             scene,
@@ -467,25 +454,12 @@ impl World {
                 bytes_per_particle: 0,
             });
         }
-        for f in &self.forces {
-            if !v.iter().any(|s| s.stage == Stage::Forces) {
-                v.push(StageInfo {
-                    stage: Stage::Forces,
-                    origin: String::new(),
-                    bytes_per_particle: 0,
-                });
-            }
-            let stage = v.last_mut().expect("forces stage");
-            if !stage.origin.is_empty() {
-                stage.origin += "; ";
-            }
-            stage.origin += &format!(
-                "force on `{}`: {:?} m/s² during [{}, {}) s",
-                f.set,
-                f.accel.to_array(),
-                f.start,
-                f.end
-            );
+        if let Some(origin) = self.forces_origin() {
+            v.push(StageInfo {
+                stage: Stage::Forces,
+                origin,
+                bytes_per_particle: 0,
+            });
         }
         if !mixed {
             v.push(solver(Stage::TimeStep, 0));
@@ -572,6 +546,7 @@ impl World {
 
     /// Advance one step.
     pub fn step(&mut self) -> Result<(), BlowUp> {
+        control::drain(self);
         for s in self.stage_ms.iter_mut() {
             *s = 0.0;
         }
@@ -646,19 +621,12 @@ impl World {
             Stage::TimeStep => self.dt = self.choose_dt(),
             Stage::Integrate => {
                 self.integrate();
-                let (t, dt, p) = (self.time, self.dt, &self.particles);
-                self.scripted_work += self
-                    .forces
-                    .iter()
-                    .filter(|f| f.active(t))
-                    .map(|f| f.work(&p.v_half, &p.mass, &p.sets, &p.class, dt))
-                    .sum::<f64>();
+                self.scripted_work +=
+                    timed_force::work(self.control.forces(), &self.particles, self.dt);
             }
             Stage::Forces => {
-                let (t, p) = (self.time, &mut self.particles);
-                for f in self.forces.iter().filter(|f| f.active(t)) {
-                    f.apply(&mut p.a, &p.sets, &p.class);
-                }
+                let p = &mut self.particles;
+                timed_force::apply(self.control.forces(), &mut p.a, &p.sets, &p.class);
             }
             Stage::Classify
             | Stage::Nodes
@@ -696,6 +664,7 @@ impl World {
                 if let Some(c) = c {
                     coupling::from_grid::sample_before(c, p, &mac.grid);
                 }
+                self.control.push_grid(&mut mac.grid, p, dt as f64);
                 mac.step(dt as f64);
             }
             (Stage::MixbFromGrid, Some(c)) => {
@@ -977,6 +946,100 @@ impl World {
     /// The neighbour grid as of the last `Neighbours` stage.
     pub fn neighbour_grid(&self) -> &NeighbourGrid {
         &self.grid
+    }
+}
+
+// The animator's control channel (src/control): its stage, live sources, parameters.
+impl World {
+    /// Take live commands from `inbox` (console, TCP); the step gains its forces stage.
+    pub fn attach_control(&mut self, inbox: control::Inbox) {
+        self.control.attach(inbox);
+        self.stages = self.assemble();
+        self.stage_ms = vec![0.0; self.stages.len()];
+    }
+
+    /// What the forces stage applies, for `macsph check`; `None` when the step needs none (no
+    /// script, no live source; MAC runs push their markers through the grid stage).
+    fn forces_origin(&self) -> Option<String> {
+        let script: Vec<String> = self
+            .control
+            .script()
+            .map(|(start, c)| match c {
+                control::Command::Force { set, push, until } => {
+                    let what = match push {
+                        control::Push::Accel(a) => format!("{:?} m/s²", a.to_array()),
+                        control::Push::Newton(f) => format!("{:?} N", f.to_array()),
+                    };
+                    let end = match until {
+                        control::Until::At(t) => format!("{t}"),
+                        _ => "end".into(),
+                    };
+                    format!("force on `{set}`: {what} during [{start}, {end}) s")
+                }
+                other => format!("{other:?} at {start} s"),
+            })
+            .collect();
+        if self.mode == Mode::Mac || (script.is_empty() && !self.control.is_live()) {
+            return None;
+        }
+        let mut origin = "animator forces on particle sets".to_string();
+        if self.control.is_live() {
+            origin += " (live control)";
+        }
+        if !script.is_empty() {
+            origin += ": ";
+            origin += &script.join("; ");
+        }
+        Some(origin)
+    }
+
+    /// A changeable parameter's value, `None` when the scene does not declare its effect.
+    pub fn parameter(&self, p: Param) -> Option<f32> {
+        let spec = &self.scene.spec;
+        // The grid alone has no SPH particles to tune; only its step bound applies.
+        if self.mode == Mode::Mac && p != Param::MaxDt {
+            return None;
+        }
+        match p {
+            Param::Viscosity => match spec.effects.viscosity {
+                Some(ViscositySpec::Artificial { alpha }) => Some(alpha),
+                None => None,
+            },
+            Param::WallFriction => spec.effects.wall_friction.map(|f| f.alpha),
+            Param::Cfl => Some(self.params.cfl),
+            Param::MaxDt => Some(self.params.max_dt),
+        }
+    }
+
+    /// Change a parameter (checked by [`Param::check`], declared: [`World::parameter`]); the
+    /// scene's field follows, so `check`-style descriptions stay true.
+    pub fn set_parameter(&mut self, p: Param, value: f32) {
+        let (c0, h) = (self.params.c0, self.kernel.h);
+        let spec = &mut self.scene.spec;
+        match p {
+            Param::Viscosity => {
+                spec.effects.viscosity = Some(ViscositySpec::Artificial { alpha: value });
+                self.viscosity = Some(ArtificialViscosity::new(value, c0, h));
+                if let (Some(mac), Some(_)) = (self.mac.as_mut(), self.coupling.as_ref()) {
+                    mac.grid.nu = coupling::grid_viscosity(spec);
+                }
+            }
+            Param::WallFriction => {
+                if let Some(f) = spec.effects.wall_friction.as_mut() {
+                    f.alpha = value;
+                }
+                self.wall_friction = Some(ArtificialViscosity::new(value, c0, h));
+            }
+            Param::Cfl => {
+                spec.time.cfl = value;
+                self.params.cfl = value;
+            }
+            Param::MaxDt => {
+                spec.time.max_dt = value;
+                self.params.max_dt = value;
+            }
+        }
+        self.stages = self.assemble();
     }
 }
 

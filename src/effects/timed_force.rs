@@ -1,67 +1,106 @@
-//! An animator's timed force: a uniform acceleration on the SPH-treated particles of one set,
-//! on during `[start, end)` of simulated time (the scene's `[[force]]`). The work it does is
-//! accumulated, so energy budgets can account for it.
+//! An animator's force on a particle set: a uniform acceleration on every particle of the set,
+//! on until a simulated time or until stopped. Forces come from the scene's `[[force]]` script or
+//! from a live control source ([`crate::control`]); at most one acts on a set at a time.
+//!
+//! SPH-treated particles (SPH, MIXA) take it as an acceleration. Particles the MAC grid moves
+//! (MIXB, MAC: markers) take it through the grid: the faces of the cells that hold them get the
+//! velocity impulse `a·dt` before the grid step ([`MacGrid::add_cell_impulse`]), so the push is a
+//! body force on the liquid round those markers. The work done is accumulated over the
+//! SPH-treated particles, so energy budgets can account for it.
 
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::particles::ParticleClass;
+use crate::mac::MacGrid;
+use crate::particles::{ParticleClass, Particles};
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct TimedForce {
     /// Name of the particle set it pushes.
     pub set: String,
     /// Membership bit of that set.
     pub bit: u64,
-    /// Acceleration, m/s².
+    /// Acceleration, m/s² (added to gravity).
     pub accel: Vec3,
-    /// Simulated times it starts and ends, seconds.
-    pub start: f64,
-    pub end: f64,
+    /// Simulated time it ends, seconds; `None`: until stopped.
+    pub until: Option<f64>,
 }
 
 impl TimedForce {
     /// Whether the force acts at time `t`.
     pub fn active(&self, t: f64) -> bool {
-        t >= self.start && t < self.end
+        self.until.is_none_or(|u| t < u)
     }
+}
 
-    /// Add the acceleration to the set's SPH-treated particles.
-    pub fn apply(&self, a: &mut [Vec3], sets: &[u64], class: &[ParticleClass]) {
-        let (acc, bit) = (self.accel, self.bit);
-        a.par_iter_mut()
-            .zip(sets.par_iter().zip(class.par_iter()))
-            .with_min_len(4096)
-            .for_each(|(a, (&s, c))| {
-                if s & bit != 0 && c.is_sph_treated() {
-                    *a += acc;
-                }
-            });
+/// Add every force's acceleration to the SPH-treated particles of its set, in the order of
+/// `forces` (a particle in two pushed sets takes both).
+pub fn apply(forces: &[TimedForce], a: &mut [Vec3], sets: &[u64], class: &[ParticleClass]) {
+    if forces.is_empty() {
+        return;
     }
+    a.par_iter_mut()
+        .zip(sets.par_iter().zip(class.par_iter()))
+        .with_min_len(4096)
+        .for_each(|(a, (&s, c))| {
+            if c.is_sph_treated() {
+                for f in forces {
+                    if s & f.bit != 0 {
+                        *a += f.accel;
+                    }
+                }
+            }
+        });
+}
 
-    /// The work done in a leap-frog step of `dt` on the particles it pushed, `Σ m_i a·v_i·dt`
-    /// with `v` the half-step velocity that drifts them (force times displacement), J.
-    pub fn work(
-        &self,
-        v_half: &[Vec3],
-        mass: &[f32],
-        sets: &[u64],
-        class: &[ParticleClass],
-        dt: f32,
-    ) -> f64 {
-        let (acc, bit) = (self.accel, self.bit);
-        v_half
-            .par_iter()
-            .zip(mass.par_iter())
-            .zip(sets.par_iter().zip(class.par_iter()))
-            .with_min_len(4096)
-            .map(|((v, &m), (&s, c))| {
-                if s & bit != 0 && c.is_sph_treated() {
-                    m as f64 * acc.dot(*v) as f64 * dt as f64
-                } else {
-                    0.0
+/// Push the grid-moved particles (MIXB, MAC) of each force's set: the impulse `a·dt` on the
+/// faces of the cells holding them. `flags` is scratch (one per grid cell).
+pub fn apply_to_grid(
+    forces: &[TimedForce],
+    grid: &mut MacGrid,
+    p: &Particles,
+    dt: f64,
+    flags: &mut Vec<bool>,
+) {
+    for f in forces {
+        flags.clear();
+        flags.resize(grid.cell_count(), false);
+        let mut any = false;
+        for i in 0..p.len() {
+            if p.sets[i] & f.bit != 0 && !p.class[i].is_sph_treated() {
+                if let Some([ci, cj, ck]) = grid.cell_of(p.x[i].as_dvec3()) {
+                    flags[grid.index(ci, cj, ck)] = true;
+                    any = true;
                 }
-            })
-            .sum()
+            }
+        }
+        if any {
+            grid.add_cell_impulse(flags, f.accel.as_dvec3() * dt);
+        }
     }
+}
+
+/// The work done in a leap-frog step of `dt` on the SPH-treated particles the forces pushed,
+/// `Σ m_i a·v_i·dt` with `v` the half-step velocity that drifts them (force times
+/// displacement), J.
+pub fn work(forces: &[TimedForce], p: &Particles, dt: f32) -> f64 {
+    if forces.is_empty() {
+        return 0.0;
+    }
+    p.v_half
+        .par_iter()
+        .zip(p.mass.par_iter())
+        .zip(p.sets.par_iter().zip(p.class.par_iter()))
+        .with_min_len(4096)
+        .map(|((v, &m), (&s, c))| {
+            if !c.is_sph_treated() {
+                return 0.0;
+            }
+            forces
+                .iter()
+                .filter(|f| s & f.bit != 0)
+                .map(|f| m as f64 * f.accel.dot(*v) as f64 * dt as f64)
+                .sum()
+        })
+        .sum()
 }

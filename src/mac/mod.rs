@@ -42,6 +42,7 @@
 //! `max |div u| ≤ tol·(dt/h²)·‖b‖₂`, which is `tol·‖div F‖₂` (l2 over the fluid cells) in a
 //! closed domain ([`MacStepStats::rhs_l2`]).
 
+mod impulse;
 mod interp;
 mod momentum;
 mod multigrid;

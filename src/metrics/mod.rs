@@ -48,7 +48,17 @@ pub fn column_names(world: &World) -> Arc<[String]> {
             .map(|s| format!("stage_{}_ms", s.stage.name())),
     );
     names.extend(world.gauges.iter().map(|g| format!("gauge_{}", g.name)));
+    for set in scene_sets(world) {
+        names.push(format!("set_{set}_y"));
+        names.push(format!("set_{set}_speed"));
+    }
     names.into()
+}
+
+/// The sets with metric columns: the scene's blocks (sets selected during a run come after the
+/// columns are fixed and have none).
+fn scene_sets(world: &World) -> &[String] {
+    &world.sets[..world.scene.spec.blocks.len().min(world.sets.len())]
 }
 
 /// The values of one row, in [`column_names`] order. `wall_ms` is the step's wall time.
@@ -82,6 +92,9 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
     }
     values.extend(world.stage_ms().iter().copied());
     values.extend(world.gauge_heights().into_iter().map(|h| h as f64));
+    for s in crate::control::sets::stats(&world.particles, scene_sets(world).len()) {
+        values.extend([s.com.y, s.velocity.length()]);
+    }
     MetricsRow {
         step: world.step,
         time: world.time,

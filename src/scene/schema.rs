@@ -67,20 +67,27 @@ pub struct MixedParams {
     pub depth: Option<f32>,
 }
 
-/// A timed force: a uniform acceleration on the SPH-treated particles of one set during
-/// `[start, end)` of simulated time.
+/// A scripted force on one particle set (`[[force]]`): an acceleration of every particle of
+/// the set, or a total force spread over its mass, from `start` to `end` of simulated time. At
+/// most one force acts on a set at a time, so the windows of one set must not overlap.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ForceSpec {
     /// Name of the particle set (a block's name). Required.
     pub set: String,
-    /// Acceleration `[x, y, z]`, m/s² (added to gravity). Required.
-    pub acceleration: [f32; 3],
+    /// Acceleration `[x, y, z]`, m/s² (added to gravity). Give this or `force`.
+    #[serde(default)]
+    pub acceleration: Option<[f32; 3]>,
+    /// Total force `[x, y, z]`, N, spread over the set's mass when it starts (each particle
+    /// takes `force / set mass`). Give this or `acceleration`.
+    #[serde(default)]
+    pub force: Option<[f32; 3]>,
     /// Simulated time it starts, seconds. Default 0.
     #[serde(default)]
     pub start: f64,
-    /// Simulated time it ends, seconds. Required.
-    pub end: f64,
+    /// Simulated time it ends, seconds. Default: the end of the run.
+    #[serde(default)]
+    pub end: Option<f64>,
 }
 
 /// Which solver runs the liquid.

@@ -320,7 +320,7 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
         return Err(loc.error(&format!("mac.{}", e.field), e.message));
     }
 
-    // Timed forces.
+    // Scripted forces.
     for (i, fs) in spec.forces.iter().enumerate() {
         let field = format!("force[{i}]");
         if !spec.blocks.iter().any(|b| b.name == fs.set) {
@@ -329,11 +329,32 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
                 format!("no block is named `{}`", fs.set),
             ));
         }
-        if !finite3(fs.acceleration) || Vec3::from(fs.acceleration).length() > 1000.0 {
-            return Err(loc.error(
-                &format!("{field}.acceleration"),
-                "must be finite and below 1000 m/s²",
-            ));
+        match (fs.acceleration, fs.force) {
+            (Some(a), None) => {
+                if !finite3(a) || Vec3::from(a).length() > crate::control::command::MAX_ACCEL {
+                    return Err(loc.error(
+                        &format!("{field}.acceleration"),
+                        "must be finite and below 1000 m/s²",
+                    ));
+                }
+            }
+            (None, Some(f)) => {
+                if !finite3(f) {
+                    return Err(loc.error(&format!("{field}.force"), "must be finite, in N"));
+                }
+            }
+            (Some(_), Some(_)) => {
+                return Err(loc.error(
+                    &format!("{field}.force"),
+                    "give `acceleration` (m/s²) or `force` (N), not both",
+                ))
+            }
+            (None, None) => {
+                return Err(loc.error(
+                    &field,
+                    "needs `acceleration` (m/s²) or `force` (N, spread over the set's mass)",
+                ))
+            }
         }
         if !(fs.start.is_finite() && fs.start >= 0.0) {
             return Err(loc.error(
@@ -341,12 +362,23 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
                 format!("must be a time ≥ 0 in seconds, got {}", fs.start),
             ));
         }
-        if !(fs.end.is_finite() && fs.end > fs.start) {
+        if let Some(end) = fs.end {
+            if !(end.is_finite() && end > fs.start) {
+                return Err(loc.error(
+                    &format!("{field}.end"),
+                    format!("must be a time after `start` ({} s), got {end}", fs.start),
+                ));
+            }
+        }
+        let end = fs.end.unwrap_or(f64::INFINITY);
+        if let Some(j) = spec.forces[..i].iter().position(|o| {
+            o.set == fs.set && o.start < end && fs.start < o.end.unwrap_or(f64::INFINITY)
+        }) {
             return Err(loc.error(
-                &format!("{field}.end"),
+                &format!("{field}.start"),
                 format!(
-                    "must be a time after `start` ({} s), got {}",
-                    fs.start, fs.end
+                    "overlaps force[{j}] on the same set `{}`: one force acts on a set at a time",
+                    fs.set
                 ),
             ));
         }

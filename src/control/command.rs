@@ -1,0 +1,271 @@
+//! The command language shared by the scene's script, the console and the TCP port: one command
+//! per line, words separated by blanks. Parsing checks the syntax and the numbers only; what
+//! depends on the world (does the set exist, is the parameter declared) is checked by the
+//! simulation thread when it drains the command ([`super::Controller`]).
+
+use std::fmt;
+
+use glam::Vec3;
+
+use crate::geometry::Aabb;
+
+/// The longest duration or step count a command accepts (guards against typos like `1e30`).
+pub const MAX_DURATION: f64 = 1e6;
+/// The most steps one `step` command advances.
+pub const MAX_STEPS: u64 = 1_000_000;
+/// The largest acceleration a force may give a set, m/s² (as the scene's `[[force]]`).
+pub const MAX_ACCEL: f32 = 1000.0;
+
+/// What a force is given as.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Push {
+    /// An acceleration of every particle of the set, m/s² (added to gravity).
+    Accel(Vec3),
+    /// A total force, N, spread over the set's mass: every particle takes `F / M_set`, with
+    /// `M_set` the set's mass when the command is applied.
+    Newton(Vec3),
+}
+
+/// When a force ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Until {
+    /// When stopped (`stop SET`) or replaced by another force on the set.
+    Stopped,
+    /// This long after it is applied, seconds of simulated time.
+    For(f64),
+    /// At this simulated time, seconds (the scene's script).
+    At(f64),
+}
+
+/// A region of space, for `select`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Region {
+    Box(Aabb),
+    Sphere { center: Vec3, radius: f32 },
+}
+
+impl Region {
+    pub fn contains(&self, x: Vec3) -> bool {
+        match *self {
+            Region::Box(b) => b.contains(x),
+            Region::Sphere { center, radius } => (x - center).length_squared() <= radius * radius,
+        }
+    }
+}
+
+/// One command.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Push a set; replaces the force the set has.
+    Force {
+        set: String,
+        push: Push,
+        until: Until,
+    },
+    /// Stop the force on one set, or on every set.
+    Stop { set: Option<String> },
+    /// Stop stepping (commands are still drained).
+    Pause,
+    /// Step again.
+    Resume,
+    /// Advance a paused run this many steps.
+    Step(u64),
+    /// Change a named parameter ([`super::params::Param`]).
+    Set { param: String, value: f32 },
+    /// A new set: the particles inside the region now.
+    Select { name: String, region: Region },
+    /// Sets, active forces, parameters.
+    List,
+    /// End the run after the current step; outputs are finished.
+    Quit,
+    /// The command summary (answered by the source, never queued).
+    Help,
+}
+
+/// A line that is not a command, with what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParseError(pub String);
+
+impl fmt::Display for ParseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for ParseError {}
+
+/// The one-line command summary `help` answers.
+pub const HELP: &str = "commands: force SET [accel|newton] X Y Z [for SECONDS] (accel: m/s², \
+the default; newton: N over the set's mass) | stop [SET] | pause | resume | step [N] | \
+set PARAM VALUE | select NAME box X0 Y0 Z0 X1 Y1 Z1 | select NAME sphere CX CY CZ R | list | \
+help | quit";
+
+fn err<T>(msg: impl Into<String>) -> Result<T, ParseError> {
+    Err(ParseError(msg.into()))
+}
+
+/// A finite number, or an error naming the word and what it should be.
+fn number(word: Option<&str>, what: &str) -> Result<f64, ParseError> {
+    let Some(w) = word else {
+        return err(format!("missing {what}"));
+    };
+    match w.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => err(format!("{what} `{w}` is not a finite number")),
+        Err(_) => err(format!("{what} `{w}` is not a number")),
+    }
+}
+
+fn vec3(words: &mut std::str::SplitAsciiWhitespace<'_>, what: &str) -> Result<Vec3, ParseError> {
+    let mut v = [0.0f32; 3];
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let x = number(words.next(), &format!("{what} {axis}"))?;
+        if x.abs() > f32::MAX as f64 {
+            return err(format!("{what} {axis} = {x} is too large"));
+        }
+        v[k] = x as f32;
+    }
+    Ok(Vec3::from(v))
+}
+
+/// A set name: letters, digits, `_`, `-` (as a scene block's), at most 64 characters.
+pub fn check_name(name: &str) -> Result<(), ParseError> {
+    if name.is_empty()
+        || name.len() > 64
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return err(format!(
+            "set name `{name}` must be 1 to 64 letters, digits, `_` or `-`"
+        ));
+    }
+    Ok(())
+}
+
+fn name(word: Option<&str>, what: &str) -> Result<String, ParseError> {
+    let Some(w) = word else {
+        return err(format!("missing {what}"));
+    };
+    check_name(w)?;
+    Ok(w.to_string())
+}
+
+fn end(words: &mut std::str::SplitAsciiWhitespace<'_>, cmd: &str) -> Result<(), ParseError> {
+    match words.next() {
+        None => Ok(()),
+        Some(w) => err(format!("unexpected `{w}` after the `{cmd}` command")),
+    }
+}
+
+impl Command {
+    /// Parse one line. Leading and trailing blanks are ignored; words are case-sensitive.
+    pub fn parse(line: &str) -> Result<Command, ParseError> {
+        let mut words = line.split_ascii_whitespace();
+        let Some(verb) = words.next() else {
+            return err("empty command (`help` lists them)");
+        };
+        let cmd = match verb {
+            "force" => {
+                let set = name(words.next(), "set name")?;
+                let newton = match words.clone().next() {
+                    Some("accel") => {
+                        words.next();
+                        false
+                    }
+                    Some("newton") => {
+                        words.next();
+                        true
+                    }
+                    _ => false,
+                };
+                let v = vec3(&mut words, if newton { "force" } else { "acceleration" })?;
+                let until = match words.next() {
+                    None => Until::Stopped,
+                    Some("for") => {
+                        let d = number(words.next(), "duration")?;
+                        if !(d > 0.0 && d <= MAX_DURATION) {
+                            return err(format!(
+                                "duration {d} s must lie in (0, {MAX_DURATION}] s"
+                            ));
+                        }
+                        Until::For(d)
+                    }
+                    Some(x) => return err(format!("expected `for SECONDS` or the end, got `{x}`")),
+                };
+                end(&mut words, "force")?;
+                let push = if newton {
+                    Push::Newton(v)
+                } else {
+                    if v.length() > MAX_ACCEL {
+                        return err(format!(
+                            "acceleration {:?} m/s² exceeds {MAX_ACCEL} m/s²",
+                            v.to_array()
+                        ));
+                    }
+                    Push::Accel(v)
+                };
+                return Ok(Command::Force { set, push, until });
+            }
+            "stop" => Command::Stop {
+                set: match words.next() {
+                    None => None,
+                    Some(w) => Some(name(Some(w), "set name")?),
+                },
+            },
+            "pause" => Command::Pause,
+            "resume" => Command::Resume,
+            "step" => match words.next() {
+                None => Command::Step(1),
+                Some(w) => match w.parse::<u64>() {
+                    Ok(n) if (1..=MAX_STEPS).contains(&n) => Command::Step(n),
+                    _ => {
+                        return err(format!(
+                            "step count `{w}` must be a whole number in [1, {MAX_STEPS}]"
+                        ))
+                    }
+                },
+            },
+            "set" => {
+                let param = words
+                    .next()
+                    .ok_or_else(|| ParseError("missing parameter name (`list` shows them)".into()))?
+                    .to_string();
+                let value = number(words.next(), &format!("value of `{param}`"))?;
+                Command::Set {
+                    param,
+                    value: value as f32,
+                }
+            }
+            "select" => {
+                let name = name(words.next(), "name of the new set")?;
+                let region = match words.next() {
+                    Some("box") => {
+                        let lo = vec3(&mut words, "box corner 1")?;
+                        let hi = vec3(&mut words, "box corner 2")?;
+                        Region::Box(Aabb::new(lo.min(hi), lo.max(hi)))
+                    }
+                    Some("sphere") => {
+                        let center = vec3(&mut words, "sphere centre")?;
+                        let radius = number(words.next(), "sphere radius")?;
+                        if !(radius > 0.0 && radius < f32::MAX as f64) {
+                            return err(format!("sphere radius {radius} m must be positive"));
+                        }
+                        Region::Sphere {
+                            center,
+                            radius: radius as f32,
+                        }
+                    }
+                    Some(x) => return err(format!("expected `box` or `sphere`, got `{x}`")),
+                    None => return err("missing `box` or `sphere`"),
+                };
+                Command::Select { name, region }
+            }
+            "list" => Command::List,
+            "quit" => Command::Quit,
+            "help" => Command::Help,
+            other => return err(format!("unknown command `{other}` (`help` lists them)")),
+        };
+        end(&mut words, verb)?;
+        Ok(cmd)
+    }
+}

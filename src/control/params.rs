@@ -1,0 +1,87 @@
+//! The parameters a running simulation lets an animator change (`set PARAM VALUE`), each with
+//! its unit and valid range (the scene file's). A parameter of an effect the scene did not
+//! declare cannot be set: declaring an effect changes the assembled step.
+//!
+//! The mixed model's interface limit is not among them: the coupling fixes it for the run
+//! (every particle keeps its class band and mass, see [`crate::coupling`]).
+
+/// A parameter that can change during a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Param {
+    /// `effects.viscosity.alpha`: artificial viscosity `α`, dimensionless, in [0, 1]. In mixed
+    /// runs the grid's viscosity follows it ([`crate::coupling::grid_viscosity`]).
+    Viscosity,
+    /// `effects.wall_friction.alpha`: `α` against the walls, in [0, 1].
+    WallFriction,
+    /// `time.cfl`: Courant factor of the acoustic limit, in (0, 1].
+    Cfl,
+    /// `time.max_dt`: upper bound on the step, seconds, in (0, 0.1].
+    MaxDt,
+}
+
+impl Param {
+    pub const ALL: [Param; 4] = [
+        Param::Viscosity,
+        Param::WallFriction,
+        Param::Cfl,
+        Param::MaxDt,
+    ];
+
+    /// The name `set` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Viscosity => "viscosity",
+            Param::WallFriction => "wall_friction",
+            Param::Cfl => "cfl",
+            Param::MaxDt => "max_dt",
+        }
+    }
+
+    /// The scene field it overrides.
+    pub fn field(self) -> &'static str {
+        match self {
+            Param::Viscosity => "effects.viscosity.alpha",
+            Param::WallFriction => "effects.wall_friction.alpha",
+            Param::Cfl => "time.cfl",
+            Param::MaxDt => "time.max_dt",
+        }
+    }
+
+    /// Valid values: `(low, low_included, high)`, `high` included.
+    fn range(self) -> (f32, bool, f32) {
+        match self {
+            Param::Viscosity | Param::WallFriction => (0.0, true, 1.0),
+            Param::Cfl => (0.0, false, 1.0),
+            Param::MaxDt => (0.0, false, 0.1),
+        }
+    }
+
+    pub fn from_name(name: &str) -> Result<Param, String> {
+        Param::ALL
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Param::ALL.iter().map(|p| p.name()).collect();
+                format!(
+                    "unknown parameter `{name}` (parameters: {})",
+                    names.join(", ")
+                )
+            })
+    }
+
+    /// `Ok(value)` when it lies in the range, else an error naming the range.
+    pub fn check(self, value: f32) -> Result<f32, String> {
+        let (lo, lo_in, hi) = self.range();
+        let ok = value.is_finite() && value <= hi && (value > lo || (lo_in && value == lo));
+        if ok {
+            Ok(value)
+        } else {
+            let open = if lo_in { '[' } else { '(' };
+            Err(format!(
+                "{} = {value} is out of range: {} must lie in {open}{lo}, {hi}]",
+                self.name(),
+                self.field()
+            ))
+        }
+    }
+}
