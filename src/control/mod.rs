@@ -154,6 +154,11 @@ impl Remote {
         }
     }
 
+    /// Commands waiting in the channel.
+    pub fn queued(&self) -> usize {
+        self.tx.len()
+    }
+
     /// Whether the run has ended (the inbox is gone).
     pub fn ended(&self) -> bool {
         self.ended.load(Ordering::SeqCst)

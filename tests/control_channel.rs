@@ -1,0 +1,375 @@
+//! The console and the TCP port speak the script's commands with the script's effect, bitwise;
+//! bad input is answered with an error and changes nothing; the port binds loopback by default;
+//! clients that disconnect mid-line, send 1 MB without a newline or flood the queue do not
+//! disturb the run; applied commands are in the recording.
+
+mod common;
+
+use std::io::{BufRead, BufReader, Write};
+use std::net::TcpStream;
+use std::process::{Command, Stdio};
+use std::thread;
+use std::time::Duration;
+
+use glam::Vec3;
+use macsph::control::{self, tcp::ControlServer, Source};
+use macsph::metrics::MemoryMetrics;
+use macsph::run::{run, RunOptions};
+use macsph::world::World;
+
+const SCENE: &str = r#"
+[container]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.3, 0.1]
+
+[particles]
+spacing = 0.02
+
+[fluid]
+speed_of_sound = 20.0
+
+[[block]]
+name = "pool"
+box = { min = [0.0, 0.0, 0.0], max = [0.3, 0.1, 0.1] }
+
+[[block]]
+name = "left"
+box = { min = [0.02, 0.04, 0.02], max = [0.1, 0.1, 0.08] }
+
+[effects]
+gravity = {}
+viscosity = { model = "artificial", alpha = 0.02 }
+
+[time]
+end = 10.0
+"#;
+
+const STEPS: u64 = 150;
+
+/// The command's effect as a script: `left` pushed up at 30 m/s² for 0.02 s from t = 0.
+const SCRIPT: &str =
+    "[[force]]\nset = \"left\"\nacceleration = [0.0, 30.0, 0.0]\nstart = 0.0\nend = 0.02\n";
+const COMMAND: &str = "force left 0 30 0 for 0.02";
+
+/// Commands that must each be refused without changing anything.
+const BAD: [&str; 14] = [
+    "force nobody 0 1 0",
+    "force left nan 0 0",
+    "force left 0 inf 0",
+    "force left 0 1e9 0",
+    "force left 0 1",
+    "force left 0 1 0 for -1",
+    "set viscosity 5",
+    "set gravity 1",
+    "set wall_friction 0.1",
+    "select left box 0 0 0 1 1 1",
+    "select far box 5 5 5 6 6 6",
+    "stop left",
+    "fly away",
+    "",
+];
+
+fn positions(w: &World) -> Vec<[u32; 3]> {
+    // Stable order: by particle id (reordering permutes the arrays).
+    let mut v: Vec<(u32, Vec3)> = w
+        .particles
+        .id
+        .iter()
+        .copied()
+        .zip(w.particles.x.iter().copied())
+        .collect();
+    v.sort_by_key(|p| p.0);
+    v.iter()
+        .map(|(_, x)| x.to_array().map(f32::to_bits))
+        .collect()
+}
+
+fn steps(n: u64) -> RunOptions {
+    RunOptions {
+        steps: Some(n),
+        ..RunOptions::default()
+    }
+}
+
+fn scripted() -> World {
+    let mut w = common::world_from(&format!("{SCENE}\n{SCRIPT}"));
+    run(&mut w, &mut [], &steps(STEPS)).expect("scripted run");
+    w
+}
+
+/// A paused live run on a thread; returns the port and the handle giving back the world.
+fn live(paused: bool, n: u64) -> (ControlServer, thread::JoinHandle<(World, MemoryMetrics)>) {
+    let mut w = common::world_from(SCENE);
+    let (remote, inbox) = control::channel();
+    let server = ControlServer::bind(control::tcp::parse_addr("0").unwrap(), remote).unwrap();
+    w.attach_control(inbox);
+    w.control.set_paused(paused);
+    let h = thread::spawn(move || {
+        let mut m = MemoryMetrics::default();
+        run(&mut w, &mut [&mut m], &steps(n)).expect("live run");
+        (w, m)
+    });
+    (server, h)
+}
+
+struct Client {
+    out: TcpStream,
+    replies: BufReader<TcpStream>,
+}
+
+impl Client {
+    fn connect(server: &ControlServer) -> Client {
+        let out = TcpStream::connect(server.local_addr()).unwrap();
+        out.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+        let replies = BufReader::new(out.try_clone().unwrap());
+        Client { out, replies }
+    }
+    fn send(&mut self, bytes: &[u8]) {
+        self.out.write_all(bytes).unwrap();
+    }
+    fn reply(&mut self) -> String {
+        let mut l = String::new();
+        self.replies.read_line(&mut l).unwrap();
+        l.trim_end().to_string()
+    }
+    fn ask(&mut self, line: &str) -> String {
+        self.send(format!("{line}\n").as_bytes());
+        self.reply()
+    }
+}
+
+#[test]
+fn tcp_command_equals_the_script_and_bad_input_changes_nothing() {
+    let expected = scripted();
+    let (server, run) = live(true, STEPS);
+    let mut c = Client::connect(&server);
+    for bad in BAD {
+        if bad.is_empty() {
+            continue; // a blank line has no reply
+        }
+        let r = c.ask(bad);
+        assert!(r.starts_with("error "), "`{bad}` → `{r}`");
+    }
+    let r = c.ask(COMMAND);
+    assert!(r.starts_with("ok force on `left`"), "{r}");
+    let r = c.ask("list");
+    assert!(
+        r.starts_with("ok step 0") && r.contains("left [0.0, 30.0, 0.0]"),
+        "{r}"
+    );
+    assert!(c.ask("resume").starts_with("ok"));
+    let (w, _) = run.join().unwrap();
+    assert_eq!(w.step, STEPS);
+    assert_eq!(w.sets, expected.sets, "refused selections made no set");
+    assert!(
+        positions(&w) == positions(&expected),
+        "the TCP command must push exactly as the script does"
+    );
+}
+
+#[test]
+fn console_command_equals_the_script_and_bad_input_is_answered() {
+    let dir = std::env::temp_dir().join(format!("macsph-control-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (live_scene, script_scene) = (dir.join("live.toml"), dir.join("script.toml"));
+    std::fs::write(&live_scene, SCENE).unwrap();
+    std::fs::write(&script_scene, format!("{SCENE}\n{SCRIPT}")).unwrap();
+    let bin = env!("CARGO_BIN_EXE_macsph");
+    let csv = |name: &str| dir.join(name);
+    let n = STEPS.to_string();
+
+    let mut child = Command::new(bin)
+        .args([
+            "run",
+            live_scene.to_str().unwrap(),
+            "--console",
+            "--paused",
+            "--quiet",
+        ])
+        .args([
+            "--steps",
+            &n,
+            "--metrics",
+            csv("live.csv").to_str().unwrap(),
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut input = String::new();
+    for bad in BAD {
+        input += bad;
+        input += "\n";
+    }
+    input += &format!("{COMMAND}\nhelp\nresume\n");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let replies: Vec<&str> = stdout.lines().collect();
+    assert_eq!(
+        replies.len(),
+        BAD.len() - 1 + 3,
+        "one reply per non-blank line:\n{stdout}"
+    );
+    for (bad, r) in BAD.iter().filter(|b| !b.is_empty()).zip(&replies) {
+        assert!(r.starts_with("error "), "`{bad}` → `{r}`");
+    }
+    assert!(replies[BAD.len() - 1].starts_with("ok force on `left`"));
+    assert!(replies[BAD.len()].starts_with("ok commands: force SET"));
+
+    let status = Command::new(bin)
+        .args([
+            "run",
+            script_scene.to_str().unwrap(),
+            "--quiet",
+            "--steps",
+            &n,
+        ])
+        .args(["--metrics", csv("script.csv").to_str().unwrap()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let columns = |name: &str| -> Vec<Vec<String>> {
+        let text = std::fs::read_to_string(csv(name)).unwrap();
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let keep: Vec<usize> = (0..head.len())
+            .filter(|&k| {
+                head[k].starts_with("set_") || head[k] == "time" || head[k] == "kinetic_energy"
+            })
+            .collect();
+        assert_eq!(keep.len(), 6, "{head:?}");
+        lines
+            .map(|l| {
+                let v: Vec<&str> = l.split(',').collect();
+                keep.iter().map(|&k| v[k].to_string()).collect()
+            })
+            .collect()
+    };
+    let (a, b) = (columns("live.csv"), columns("script.csv"));
+    assert_eq!(a.len(), STEPS as usize);
+    assert!(a == b, "console and script runs differ");
+}
+
+#[test]
+fn port_binds_loopback_unless_a_host_is_given() {
+    for text in ["7070", ":7070"] {
+        let a = control::tcp::parse_addr(text).unwrap();
+        assert!(a.ip().is_loopback() && a.port() == 7070, "{text} → {a}");
+    }
+    assert_eq!(
+        control::tcp::parse_addr("0.0.0.0:7070")
+            .unwrap()
+            .to_string(),
+        "0.0.0.0:7070"
+    );
+    assert!(control::tcp::parse_addr("no such host:x").is_err());
+    let (remote, _inbox) = control::channel();
+    let s = ControlServer::bind(control::tcp::parse_addr("0").unwrap(), remote).unwrap();
+    assert!(s.local_addr().ip().is_loopback());
+}
+
+#[test]
+fn half_lines_megabyte_lines_and_floods_do_not_disturb_the_run() {
+    let mut quiet = common::world_from(SCENE);
+    run(&mut quiet, &mut [], &steps(STEPS)).unwrap();
+
+    let (server, run) = live(true, STEPS);
+    // A client that disconnects mid-line sent no command.
+    let mut half = Client::connect(&server);
+    half.send(b"force left 0 1000 0");
+    drop(half);
+    // 1 MB without a newline: one error as soon as it passes the limit, then it is skipped.
+    let mut big = Client::connect(&server);
+    big.send(&vec![b'x'; 1 << 20]);
+    let r = big.reply();
+    assert!(r.starts_with("error line longer than 4096 bytes"), "{r}");
+    // The same client, after its newline, is served again.
+    assert!(big.ask("\nlist").starts_with("ok step 0"));
+    drop(big);
+    let mut c = Client::connect(&server);
+    // Single steps while paused: exactly as many as asked.
+    assert!(c.ask("step 3").starts_with("ok stepping 3"));
+    let mut r = String::new();
+    for _ in 0..100 {
+        r = c.ask("list");
+        if r.starts_with("ok step 3,") {
+            break;
+        }
+        thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        r.starts_with("ok step 3, t = ") && r.contains("paused"),
+        "{r}"
+    );
+    assert!(c.ask("resume").starts_with("ok resumed"));
+    let (w, m) = run.join().unwrap();
+    assert_eq!(m.rows.len() as u64, STEPS, "every step has its row");
+    assert!(positions(&w) == positions(&quiet), "nothing was pushed");
+    // After the run, the port answers that it has ended.
+    let r = c.ask("list");
+    assert_eq!(r, "error the run has ended");
+}
+
+#[test]
+fn a_full_queue_answers_busy_and_changes_nothing() {
+    let (remote, inbox) = control::channel();
+    // Nobody drains: fill every place, then one more.
+    let waiting: Vec<_> = (0..control::QUEUE)
+        .map(|_| {
+            let r = remote.clone();
+            thread::spawn(move || r.submit("pause", Source::Console))
+        })
+        .collect();
+    for _ in 0..500 {
+        if remote.queued() == control::QUEUE {
+            break;
+        }
+        thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(remote.queued(), control::QUEUE);
+    let busy = remote.submit("force left 0 1 0", Source::Console);
+    assert!(busy.starts_with("error busy"), "{busy}");
+    let mut w = common::world_from(SCENE);
+    w.attach_control(inbox);
+    control::drain(&mut w);
+    for h in waiting {
+        assert!(h.join().unwrap().starts_with("ok paused"));
+    }
+    assert!(
+        w.control.forces().is_empty(),
+        "the refused force was never queued"
+    );
+}
+
+#[test]
+fn applied_commands_and_forces_are_in_the_recording() {
+    let path = std::env::temp_dir().join(format!("macsph-control-{}.rrd", std::process::id()));
+    let mut w = common::world_from(&format!("{SCENE}\n{SCRIPT}\n[output]\nfps = 500\n"));
+    let args = macsph::stream::StreamArgs {
+        save: Some(path.clone()),
+        ..Default::default()
+    };
+    let mut rec = macsph::stream::open(&args).unwrap().expect("recorder");
+    run(&mut w, &mut [rec.as_mut()], &steps(STEPS)).unwrap();
+    let s = macsph::stream::decode_rrd(&path).unwrap();
+    let texts = s.entity(macsph::stream::layout::LOG).expect("log").texts();
+    assert!(
+        texts.iter().any(|t| t.contains("[script] force on `left`")),
+        "{texts:?}"
+    );
+    assert!(
+        texts.iter().any(|t| t.contains("force on `left` ended")),
+        "{texts:?}"
+    );
+    let forces = s
+        .entity(macsph::stream::layout::FORCES)
+        .expect("force arrows");
+    assert!(!forces.rows.is_empty(), "{forces:?}");
+}
