@@ -184,7 +184,9 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
         }
         if args.console {
             control::console::spawn(remote)?;
-            eprintln!("console: type `help` for the commands");
+            if !args.quiet {
+                eprintln!("console: type `help` for the commands");
+            }
         }
         world.attach_control(inbox);
         world.control.set_paused(args.paused);

@@ -373,3 +373,24 @@ fn applied_commands_and_forces_are_in_the_recording() {
         .expect("force arrows");
     assert!(!forces.rows.is_empty(), "{forces:?}");
 }
+
+#[test]
+fn a_force_in_newtons_is_spread_over_the_set_mass() {
+    let mut w = common::world_from(SCENE);
+    let (remote, inbox) = control::channel();
+    w.attach_control(inbox);
+    let k = w.sets.iter().position(|s| s == "left").unwrap();
+    let mass = control::sets::stats(&w.particles, k + 1)[k].mass;
+    let asker = thread::spawn(move || remote.submit("force left newton 0 12 0", Source::Console));
+    while w.control.forces().is_empty() {
+        control::drain(&mut w);
+        thread::sleep(Duration::from_millis(5));
+    }
+    assert!(asker.join().unwrap().starts_with("ok force on `left`"));
+    let a = w.control.forces()[0].accel;
+    assert!(
+        (a.y as f64 - 12.0 / mass).abs() < 1e-6 * (12.0 / mass),
+        "{a} for {mass} kg"
+    );
+    assert_eq!(w.control.forces()[0].until, None, "until stopped");
+}

@@ -76,7 +76,7 @@ pub enum Command {
     Select { name: String, region: Region },
     /// Sets, active forces, parameters.
     List,
-    /// End the run after the current step; outputs are finished.
+    /// End the run before the next step; outputs are finished.
     Quit,
     /// The command summary (answered by the source, never queued).
     Help,
@@ -267,5 +267,60 @@ impl Command {
         };
         end(&mut words, verb)?;
         Ok(cmd)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn commands_parse_with_their_defaults() {
+        let f = Command::parse("  force cube_a 0 30 0 for 0.8 ").unwrap();
+        assert_eq!(
+            f,
+            Command::Force {
+                set: "cube_a".into(),
+                push: Push::Accel(Vec3::new(0.0, 30.0, 0.0)),
+                until: Until::For(0.8),
+            }
+        );
+        assert!(matches!(
+            Command::parse("force a newton 1 2 3").unwrap(),
+            Command::Force {
+                push: Push::Newton(_),
+                until: Until::Stopped,
+                ..
+            }
+        ));
+        assert_eq!(Command::parse("step").unwrap(), Command::Step(1));
+        assert_eq!(Command::parse("stop").unwrap(), Command::Stop { set: None });
+        let Command::Select { region, .. } = Command::parse("select s box 1 0 1 0 1 0").unwrap()
+        else {
+            panic!("a selection")
+        };
+        assert!(region.contains(Vec3::splat(0.5)), "corners in any order");
+    }
+
+    #[test]
+    fn malformed_lines_name_the_problem() {
+        for (line, needle) in [
+            ("force a 0 nan 0", "not a finite number"),
+            ("force a 0 x 0", "not a number"),
+            ("force a 0 1", "missing acceleration z"),
+            ("force a 0 1 0 until 3", "expected `for SECONDS`"),
+            ("force a 0 1 0 for 0", "duration"),
+            ("force a 0 2000 0", "exceeds"),
+            ("force a/b 0 1 0", "set name"),
+            ("step 0", "step count"),
+            ("pause now", "unexpected `now`"),
+            ("select s cube 0 0 0 1", "expected `box` or `sphere`"),
+            ("select s sphere 0 0 0 -1", "radius"),
+            ("jump", "unknown command"),
+            ("", "empty command"),
+        ] {
+            let e = Command::parse(line).expect_err(line);
+            assert!(e.0.contains(needle), "`{line}`: {e}");
+        }
     }
 }

@@ -249,7 +249,10 @@ pub fn summary_markdown(info: &RunInfo) -> String {
 fn metric_group(name: &str) -> &'static str {
     let n = name.to_ascii_lowercase();
     let has = |s: &str| n.contains(s);
-    if n == "dt" || n.starts_with("dt") || has("/dt") || has("cfl") {
+    if n.starts_with("set_") {
+        // Before the class rule: a set may be named after a class (`set_mac_y`).
+        "particle sets"
+    } else if n == "dt" || n.starts_with("dt") || has("/dt") || has("cfl") {
         "time step"
     } else if has("poisson") || has("residual") || has("iter") || has("pcg") {
         "Poisson solve"
@@ -288,7 +291,12 @@ const MAIN_GROUPS: [&str; 5] = [
     "Poisson solve",
 ];
 /// The other groups, shown as tabs under the main ones.
-const OTHER_GROUPS: [&str; 3] = ["stage times", "gauges and heights", "other metrics"];
+const OTHER_GROUPS: [&str; 4] = [
+    "particle sets",
+    "stage times",
+    "gauges and heights",
+    "other metrics",
+];
 
 fn series_view(group: &str, names: &[&String]) -> TimeSeriesView {
     TimeSeriesView::new(group)
@@ -389,6 +397,8 @@ mod tests {
             ("wall_corrections", "other metrics"),
             ("stage_forces_ms", "stage times"),
             ("gauge_left", "gauges and heights"),
+            ("set_cube_a_y", "particle sets"),
+            ("set_sph_speed", "particle sets"),
         ] {
             assert_eq!(metric_group(name), group, "{name}");
         }
