@@ -1039,7 +1039,14 @@ impl World {
                 self.params.max_dt = value;
             }
         }
-        self.stages = self.assemble();
+        // The same stages, their descriptions refreshed. (The control state is out of the world
+        // while it applies a command, so a fresh assembly would lack the forces stage.)
+        let fresh = self.assemble();
+        for s in self.stages.iter_mut() {
+            if let Some(f) = fresh.iter().find(|f| f.stage == s.stage) {
+                s.origin.clone_from(&f.origin);
+            }
+        }
     }
 }
 

@@ -394,3 +394,26 @@ fn a_force_in_newtons_is_spread_over_the_set_mass() {
     );
     assert_eq!(w.control.forces()[0].until, None, "until stopped");
 }
+
+#[test]
+fn a_parameter_change_keeps_the_forces_acting() {
+    let mut w = common::world_from(&format!("{SCENE}\n{SCRIPT}"));
+    let (remote, inbox) = control::channel();
+    w.attach_control(inbox);
+    let asker = thread::spawn(move || remote.submit("set viscosity 0.05", Source::Console));
+    while !asker.is_finished() {
+        control::drain(&mut w);
+        thread::sleep(Duration::from_millis(5));
+    }
+    assert!(asker.join().unwrap().starts_with("ok viscosity = 0.05"));
+    assert!(w
+        .stages()
+        .iter()
+        .any(|s| s.stage == macsph::world::Stage::Forces));
+    let k = w.sets.iter().position(|s| s == "left").unwrap();
+    let y0 = control::sets::stats(&w.particles, k + 1)[k].com.y;
+    run(&mut w, &mut [], &steps(STEPS)).unwrap();
+    let y1 = control::sets::stats(&w.particles, k + 1)[k].com.y;
+    // 30 m/s² (20 net) for 0.02 s, then coasting: well over a millimetre by step 150.
+    assert!(y1 - y0 > 2e-3, "the pushed set rose {} m", y1 - y0);
+}
