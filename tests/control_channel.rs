@@ -417,3 +417,16 @@ fn a_parameter_change_keeps_the_forces_acting() {
     // 30 m/s² (20 net) for 0.02 s, then coasting: well over a millimetre by step 150.
     assert!(y1 - y0 > 2e-3, "the pushed set rose {} m", y1 - y0);
 }
+
+#[test]
+fn quit_ends_the_run_before_the_next_step() {
+    let (server, run) = live(true, 100_000);
+    let mut c = Client::connect(&server);
+    assert!(c.ask("step 5").starts_with("ok stepping 5"));
+    while !c.ask("list").starts_with("ok step 5,") {
+        thread::sleep(Duration::from_millis(10));
+    }
+    assert!(c.ask("quit").starts_with("ok quitting at step 5"));
+    let (w, m) = run.join().unwrap();
+    assert_eq!((w.step, m.rows.len()), (5, 5));
+}
