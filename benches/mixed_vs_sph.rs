@@ -9,13 +9,18 @@
 use std::path::Path;
 use std::time::Instant;
 
-use macsph::scene::{Mode, Scene};
+use macsph::metrics::gauge::Gauge;
+use macsph::scene::{GaugeSpec, Mode, Scene};
 use macsph::world::World;
 
 /// Steps per turn.
 const TURN: usize = 10;
 /// Gauge sampling interval, simulated seconds.
 const SAMPLE: f64 = 0.02;
+/// The surface height field: an `N × N` lattice of gauges over the container, sampled every
+/// `FIELD_EVERY` gauge samples.
+const FIELD_N: usize = 8;
+const FIELD_EVERY: usize = 5;
 
 struct Side {
     world: World,
@@ -27,6 +32,9 @@ struct Side {
     grid: [f64; 4],
     /// Gauge heights at each sample time.
     gauges: Vec<Vec<f32>>,
+    /// The height-field lattice and its heights at every `FIELD_EVERY`-th sample.
+    field: Vec<Gauge>,
+    fields: Vec<Vec<f32>>,
     next_sample: f64,
 }
 
@@ -38,6 +46,20 @@ impl Side {
         let world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
         let n = world.stages().len();
         let g = world.gauge_heights();
+        // Lattice points at the centres of an N × N split of the floor, clear of the walls.
+        let c = world.walls.container;
+        let field: Vec<Gauge> = (0..FIELD_N * FIELD_N)
+            .map(|k| {
+                let (a, b) = ((k % FIELD_N) as f32 + 0.5, (k / FIELD_N) as f32 + 0.5);
+                let spec = GaugeSpec {
+                    name: format!("f{k}"),
+                    x: c.min.x + (c.max.x - c.min.x) * a / FIELD_N as f32,
+                    z: c.min.z + (c.max.z - c.min.z) * b / FIELD_N as f32,
+                };
+                Gauge::new(&spec, &world.boundary, &world.kernel)
+            })
+            .collect();
+        let fields = vec![field.iter().map(|f| f.height(&world)).collect()];
         Side {
             world,
             wall: 0.0,
@@ -45,6 +67,8 @@ impl Side {
             stage_ms: vec![0.0; n],
             grid: [0.0; 4],
             gauges: vec![g],
+            field,
+            fields,
             next_sample: SAMPLE,
         }
     }
@@ -69,6 +93,11 @@ impl Side {
             }
             if self.world.time >= self.next_sample - 1e-12 {
                 self.gauges.push(self.world.gauge_heights());
+                if self.gauges.len() % FIELD_EVERY == 1 {
+                    let w = &self.world;
+                    self.fields
+                        .push(self.field.iter().map(|f| f.height(w)).collect());
+                }
                 self.next_sample += SAMPLE;
             }
         }
@@ -178,4 +207,24 @@ fn main() {
             100.0 * worst / (hi - lo).max(1e-6)
         );
     }
+    // The surface height field: RMS and largest |mixed − sph| over the lattice and the samples.
+    let m = sph.fields.len().min(mixed.fields.len());
+    let (mut sq, mut worst, mut count, mut depth) = (0.0f64, 0.0f32, 0usize, 0.0f64);
+    for (a, b) in sph.fields[..m].iter().zip(&mixed.fields[..m]) {
+        for (&ya, &yb) in a.iter().zip(b) {
+            let d = (ya - yb).abs();
+            sq += (d as f64).powi(2);
+            worst = worst.max(d);
+            depth += ya as f64;
+            count += 1;
+        }
+    }
+    let (rms, mean) = ((sq / count.max(1) as f64).sqrt(), depth / count.max(1) as f64);
+    println!(
+        "surface height field ({FIELD_N}×{FIELD_N} points, {m} samples): RMS |mixed − sph| {:.2} mm = {:.2} % of the mean height {:.4} m, largest {:.2} mm",
+        rms * 1e3,
+        100.0 * rms / mean,
+        mean,
+        worst * 1e3
+    );
 }

@@ -8,7 +8,7 @@
 //! twice the particle spacing (8× fewer particles, steps twice as long: about 9 000 particles),
 //! with the MAC cell at 0.025 m: about two minutes each on a quiet machine. The coarse runs hold
 //! the whole story: the drop's impact at 0.16 s, its crater, jet and waves; the cubes raised,
-//! held, dropped at 0.7 s and splashing back at 0.9 s. The full-resolution scenes are exercised
+//! held, dropped at 0.65 s and splashing back at about 0.9 s. The full-resolution scenes are exercised
 //! by `benches/mixed_vs_sph.rs`.
 
 mod common;
