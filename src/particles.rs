@@ -54,8 +54,11 @@ pub struct Particles {
     pub a: Vec<Vec3>,
     /// Density, kg/m³.
     pub rho: Vec<f32>,
-    /// Density rate from the continuity equation, kg/(m³·s).
+    /// Density rate from the continuity equation between fluid particles, kg/(m³·s).
     pub drho: Vec<f32>,
+    /// The walls' kernel gradient `Σ_b ψ_b ∇W_ib` at `x`, kg/m⁴: the walls' part of the
+    /// continuity rate is `2 v·wall_grad`, taken with the velocity that drifts the particle.
+    pub wall_grad: Vec<Vec3>,
     /// Pressure (Tait, eq. 6), Pa.
     pub p: Vec<f32>,
     /// Mass, kg.
@@ -86,6 +89,7 @@ impl Particles {
         self.a.push(Vec3::ZERO);
         self.rho.push(rho);
         self.drho.push(0.0);
+        self.wall_grad.push(Vec3::ZERO);
         self.p.push(0.0);
         self.mass.push(mass);
         self.class.push(ParticleClass::Sph);
@@ -109,6 +113,7 @@ impl Particles {
         apply(&mut self.a, order, &mut scratch.vec3s);
         apply(&mut self.rho, order, &mut scratch.f32s);
         apply(&mut self.drho, order, &mut scratch.f32s);
+        apply(&mut self.wall_grad, order, &mut scratch.vec3s);
         apply(&mut self.p, order, &mut scratch.f32s);
         apply(&mut self.mass, order, &mut scratch.f32s);
         apply(&mut self.class, order, &mut scratch.classes);

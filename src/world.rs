@@ -754,7 +754,15 @@ impl World {
     }
 
     /// Leap-frog (eq. 8) with a variable step: `v^{n+1/2} = v^{n−1/2} + ½(dt_{n−1} + dt_n)·a^n`,
-    /// `x^{n+1} = x^n + dt_n·v^{n+1/2}`, `ρ^{n+1} = ρ^n + dt_n·(dρ/dt)^n`.
+    /// `x^{n+1} = x^n + dt_n·v^{n+1/2}`, `ρ^{n+1} = ρ^n + dt_n·((dρ/dt)^n + 2 v^{n+1/2}·G^n)`
+    /// with `G = Σ_b ψ ∇W_ib` the walls' kernel gradient.
+    ///
+    /// The walls' compression is taken with the velocity that drifts the particle, so it is
+    /// the change of the wall kernel sum over the drift and the wall acts as a potential. Taken
+    /// with the whole-step estimate `v^n` it lags the motion: a particle bouncing off a wall is
+    /// compressed too little on the way in and pushed too long on the way out. In
+    /// `scenes/hard/corner_jet.toml` a lone splash particle between the two close side walls
+    /// gained 15–30 % of its speed at every bounce until it passed 2 c0.
     fn integrate(&mut self) {
         let dt = self.dt;
         let kick = 0.5 * (self.dt_prev + dt);
@@ -772,13 +780,13 @@ impl World {
             .zip(p.a.par_iter())
             .zip(p.x.par_iter_mut())
             .zip(p.rho.par_iter_mut().zip(p.drho.par_iter()))
-            .zip(p.class.par_iter())
+            .zip(p.class.par_iter().zip(p.wall_grad.par_iter()))
             .with_min_len(4096)
-            .for_each(|((((vh, a), x), (rho, drho)), c)| {
+            .for_each(|((((vh, a), x), (rho, drho)), (c, g))| {
                 if c.is_sph_treated() {
                     *vh += *a * kick;
                     *x += *vh * dt;
-                    *rho = (*rho + *drho * dt).max(rho_floor);
+                    *rho = (*rho + (*drho + 2.0 * vh.dot(*g)) * dt).max(rho_floor);
                 }
             });
         self.dt_prev = dt;
@@ -836,7 +844,7 @@ impl World {
             format!("density = {r} is not finite")
         } else if v.length_squared() > limit2 {
             format!(
-                "speed = {:.3} m/s exceeds the limit {:.3} m/s (the speed of sound)",
+                "speed = {:.3} m/s exceeds the limit {:.3} m/s (twice the speed of sound)",
                 v.length(),
                 self.params.speed_limit
             )

@@ -16,9 +16,10 @@
 //! dam break gained 16 % energy; with plain mirroring (`p_b = p_i`) particles along vertical
 //! walls sink and circulate (0.1–0.2 m/s in the tank at rest); Adami et al.'s full condition
 //! (one kernel-averaged pressure per wall particle) left the tank's pressure 2.6 % off
-//! ρ·g·depth. Known weakness: the per-pair hydrostatic term is not curl-free, and a particle
-//! squeezed into the concave corner of a fast jet against a solid box can be expelled ever
-//! faster (recorded as an open hard case).
+//! ρ·g·depth. The per-pair hydrostatic term is not curl-free; no case has shown it to feed a
+//! runaway. The walls' continuity term is integrated with the drifting velocity (see
+//! `World::integrate`): with the whole-step estimate it lagged the motion, and a splash
+//! particle bouncing between two close walls gained speed at every bounce.
 //!
 //! Viscosity does not act across walls unless the scene declares `effects.wall_friction`, so
 //! liquid slides along them and does not stick.

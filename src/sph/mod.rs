@@ -42,6 +42,17 @@ impl Tait {
     pub fn density(&self, p: f32) -> f32 {
         self.rho0 * (p / self.p0 + 1.0).max(0.0).powf(1.0 / 7.0)
     }
+
+    /// Elastic energy stored per unit mass at density `rho`, `∫_{ρ0}^{ρ} p(ρ')/ρ'² dρ'`
+    /// = `P0·[(ρ⁶/ρ0⁷ − 1/ρ0)/6 + 1/ρ − 1/ρ0]`, J/kg: the compression energy a weakly
+    /// compressible liquid gives back as it expands (zero below `ρ0` when there is no tension).
+    pub fn internal_energy(&self, rho: f32) -> f64 {
+        let (r, r0, b) = (rho as f64, self.rho0 as f64, self.p0 as f64);
+        if self.clamp_negative && r <= r0 {
+            return 0.0;
+        }
+        b * (((r / r0).powi(6) / r0 - 1.0 / r0) / 6.0 + 1.0 / r - 1.0 / r0)
+    }
 }
 
 /// Per-step scratch of the SPH pass, reused so a step allocates nothing.
@@ -55,6 +66,8 @@ pub struct SphScratch {
     rho: Vec<f32>,
     /// Results in grid order: `(ax, ay, az, dρ/dt)`.
     out: Vec<Vec4>,
+    /// The walls' kernel gradient `Σ_b ψ ∇W_ib` in grid order.
+    wall_grad: Vec<Vec3>,
 }
 
 /// Which particles the SPH grid holds and which it computes.
@@ -76,6 +89,7 @@ fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
     s.vel.resize(n, Vec4::ZERO);
     s.rho.resize(n, 0.0);
     s.out.resize(n, Vec4::ZERO);
+    s.wall_grad.resize(n, Vec3::ZERO);
     s.pos
         .par_iter_mut()
         .zip(s.vel.par_iter_mut())
@@ -94,8 +108,10 @@ fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
 /// The one neighbour pass of a step: for every SPH-treated particle, the pressure
 /// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects
 /// `T`, and the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term `D`.
-/// `F` acts between a particle and the (resting) wall particles: wall friction, or nothing. Writes `a` (overwritten)
-/// and `drho` of SPH-treated particles; other particles are left as they are.
+/// `F` acts between a particle and the (resting) wall particles: wall friction, or nothing.
+/// Writes `a` (overwritten), `drho` and `wall_grad` (the walls' `Σ_b ψ ∇W_ib`, whose
+/// continuity term the integrator takes with the drifting velocity) of SPH-treated particles;
+/// other particles are left as they are.
 pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
     kernel: &Kernel,
     grid: &NeighbourGrid,
@@ -115,14 +131,21 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
     } else {
         f32::NEG_INFINITY
     };
-    let SphScratch { pos, vel, rho, out } = scratch;
+    let SphScratch {
+        pos,
+        vel,
+        rho,
+        out,
+        wall_grad,
+    } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let class = &particles.class;
     let sorted = &grid.sorted;
     out.par_iter_mut()
+        .zip(wall_grad.par_iter_mut())
         .enumerate()
         .with_min_len(256)
-        .for_each(|(ki, o)| {
+        .for_each(|(ki, (o, og))| {
             if !class[sorted[ki] as usize].is_sph_treated() {
                 return;
             }
@@ -162,7 +185,9 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                 }
             });
             // Walls: the particle's mirror image (its pressure extrapolated hydrostatically to
-            // the wall particle, mirrored normal velocity).
+            // the wall particle, mirrored normal velocity). The continuity term
+            // `Σ_b ψ (2 v_i)·∇W_ib` is left to the integrator as `2 v·Σ_b ψ ∇W_ib`.
+            let mut wg = Vec3A::ZERO;
             boundary
                 .grid
                 .runs_around(boundary.grid.layout.coords(Vec3::from(xi)), |run| {
@@ -176,7 +201,7 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                         // p_b/ρ_i² with p_b = p_i + ρ_i·g·(x_b − x_i), floored as the fluid's is.
                         let press_b = (press_i - wall_gravity.dot(d) / rho_i).max(press_floor);
                         acc -= grad * (b.w * (press_i + press_b));
-                        drho += b.w * 2.0 * vi.dot(grad);
+                        wg += grad * b.w;
                         acc += wall_term.accel(&Pair {
                             d,
                             r2,
@@ -189,18 +214,20 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                     }
                 });
             *o = Vec3::from(acc).extend(drho);
+            *og = Vec3::from(wg);
         });
     // Scatter back to particle order.
     let ptr = ScatterPtr {
         a: particles.a.as_mut_ptr(),
         drho: particles.drho.as_mut_ptr(),
+        wall_grad: particles.wall_grad.as_mut_ptr(),
     };
     let class = &particles.class;
     sorted
         .par_iter()
-        .zip(out.par_iter())
+        .zip(out.par_iter().zip(wall_grad.par_iter()))
         .with_min_len(4096)
-        .for_each(|(&i, o)| {
+        .for_each(|(&i, (o, g))| {
             let i = i as usize;
             if class[i].is_sph_treated() {
                 let ptr = &ptr;
@@ -208,6 +235,7 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                 unsafe {
                     *ptr.a.add(i) = o.truncate();
                     *ptr.drho.add(i) = o.w;
+                    *ptr.wall_grad.add(i) = *g;
                 }
             }
         });
@@ -225,6 +253,7 @@ pub struct WallPressure {
 struct ScatterPtr {
     a: *mut Vec3,
     drho: *mut f32,
+    wall_grad: *mut Vec3,
 }
 // SAFETY: used only for disjoint writes, see `forces`.
 unsafe impl Sync for ScatterPtr {}
@@ -241,7 +270,9 @@ pub fn shepard(
 ) {
     gather(grid, particles, scratch);
     let k = *kernel;
-    let SphScratch { pos, vel, rho, out } = scratch;
+    let SphScratch {
+        pos, vel, rho, out, ..
+    } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let class = &particles.class;
     let sorted = &grid.sorted;
