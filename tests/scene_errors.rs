@@ -133,6 +133,34 @@ fn speed_of_sound_too_low_for_the_scene_is_refused() {
 }
 
 #[test]
+fn interface_limit_above_the_surface_is_refused() {
+    // The surface is at 0.3 m; an SPH/MIXA limit at 0.35 m leaves no SPH band.
+    let text = format!("mode = \"mixed\"\n{GOOD}\n[mixed]\nlimit = 0.35\n");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "mixed.limit", "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "limit = 0.35")), "{e}");
+    assert!(e.to_string().contains("below the initial free surface"), "{e}");
+}
+
+#[test]
+fn a_spacing_too_fine_for_the_container_is_refused() {
+    // 1 mm in a 1 m cube is 10⁹ lattice points: refused before any allocation.
+    let text = GOOD.replace("spacing = 0.05", "spacing = 0.001");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "particles.spacing", "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "spacing = 0.001")), "{e}");
+    assert!(e.to_string().contains("lattice points"), "{e}");
+}
+
+#[test]
+fn a_mac_cell_too_fine_for_the_container_is_refused() {
+    let text = format!("{GOOD}\n[mac]\ncell_size = 1e-4\n");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "mac.cell_size", "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "cell_size = 1e-4")), "{e}");
+}
+
+#[test]
 fn every_bundled_scene_is_valid() {
     let dir = common::repo("scenes");
     let mut n = 0;

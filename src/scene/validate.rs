@@ -15,6 +15,13 @@ pub const MAX_SETS: usize = 64;
 /// 10× the density error exceeds 1 %; below 3× the liquid is a gas.
 pub const MIN_SOUND_SPEED_RATIO: f32 = 3.0;
 
+/// The most points the particle lattice may have in the container: wall sampling and the
+/// filled-domain check visit each once, so this bounds their work (a 2 m cube at 6 mm).
+pub const MAX_LATTICE_POINTS: f64 = (1u64 << 25) as f64;
+
+/// The most cells a MAC mesh over the container may have.
+pub const MAX_MAC_CELLS: f64 = (1u64 << 24) as f64;
+
 fn finite3(v: [f32; 3]) -> bool {
     v.iter().all(|c| c.is_finite())
 }
@@ -76,6 +83,18 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
             format!(
                 "{s} m is larger than half the container's smallest side ({} m)",
                 container.size().min_element()
+            ),
+        ));
+    }
+    let lattice: f64 = (0..3)
+        .map(|k| (container.size()[k] as f64 / s as f64).ceil())
+        .product();
+    if lattice > MAX_LATTICE_POINTS {
+        return Err(loc.error(
+            "particles.spacing",
+            format!(
+                "{s} m puts {lattice:.3e} lattice points in the container, more than \
+                 {MAX_LATTICE_POINTS:.3e}; use a larger spacing"
             ),
         ));
     }
@@ -318,6 +337,20 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
     // The MAC grid's table, in every mode (a typo is an error even where it is unused).
     if let Err(e) = spec.mac.validate() {
         return Err(loc.error(&format!("mac.{}", e.field), e.message));
+    }
+    if let Some(cell) = spec.mac.cell_size {
+        let cells: f64 = (0..3)
+            .map(|k| (container.size()[k] as f64 / cell).ceil())
+            .product();
+        if cells > MAX_MAC_CELLS {
+            return Err(loc.error(
+                "mac.cell_size",
+                format!(
+                    "{cell} m gives a mesh of {cells:.3e} cells over the container, more than \
+                     {MAX_MAC_CELLS:.3e}; use larger cells"
+                ),
+            ));
+        }
     }
 
     // Timed forces.
