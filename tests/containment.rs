@@ -4,27 +4,10 @@ mod common;
 
 use macsph::world::World;
 
-fn assert_contained(world: &World, context: &str) {
-    for (i, x) in world.particles.x.iter().enumerate() {
-        assert!(
-            world.walls.container.contains(*x),
-            "{context}: particle {} at {x:?} outside the container",
-            world.particles.id[i]
-        );
-        for s in &world.walls.solids {
-            assert!(
-                !s.contains_strict(*x, 0.0),
-                "{context}: particle {} at {x:?} inside a solid",
-                world.particles.id[i]
-            );
-        }
-    }
-}
-
 fn run_steps(mut world: World, steps: usize, name: &str) -> World {
     for k in 0..steps {
         world.step().unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert_contained(&world, &format!("{name} step {k}"));
+        common::assert_contained(&world, &format!("{name} step {k}"));
     }
     world
 }

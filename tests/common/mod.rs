@@ -67,3 +67,21 @@ pub fn line_of(text: &str, needle: &str) -> usize {
         .expect("needle")
         + 1
 }
+
+/// Assert no fluid particle is outside the container or inside a solid.
+pub fn assert_contained(world: &World, context: &str) {
+    for (i, x) in world.particles.x.iter().enumerate() {
+        assert!(
+            world.walls.container.contains(*x),
+            "{context}: particle {} at {x:?} outside the container",
+            world.particles.id[i]
+        );
+        for s in &world.walls.solids {
+            assert!(
+                !s.contains_strict(*x, 0.0),
+                "{context}: particle {} at {x:?} inside a solid",
+                world.particles.id[i]
+            );
+        }
+    }
+}
