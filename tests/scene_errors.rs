@@ -139,7 +139,10 @@ fn interface_limit_above_the_surface_is_refused() {
     let e = parse(&text).unwrap_err();
     assert_eq!(e.field, "mixed.limit", "{e}");
     assert_eq!(e.line, Some(common::line_of(&text, "limit = 0.35")), "{e}");
-    assert!(e.to_string().contains("below the initial free surface"), "{e}");
+    assert!(
+        e.to_string().contains("below the initial free surface"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -148,7 +151,11 @@ fn a_spacing_too_fine_for_the_container_is_refused() {
     let text = GOOD.replace("spacing = 0.05", "spacing = 0.001");
     let e = parse(&text).unwrap_err();
     assert_eq!(e.field, "particles.spacing", "{e}");
-    assert_eq!(e.line, Some(common::line_of(&text, "spacing = 0.001")), "{e}");
+    assert_eq!(
+        e.line,
+        Some(common::line_of(&text, "spacing = 0.001")),
+        "{e}"
+    );
     assert!(e.to_string().contains("lattice points"), "{e}");
 }
 
@@ -157,29 +164,20 @@ fn a_mac_cell_too_fine_for_the_container_is_refused() {
     let text = format!("{GOOD}\n[mac]\ncell_size = 1e-4\n");
     let e = parse(&text).unwrap_err();
     assert_eq!(e.field, "mac.cell_size", "{e}");
-    assert_eq!(e.line, Some(common::line_of(&text, "cell_size = 1e-4")), "{e}");
+    assert_eq!(
+        e.line,
+        Some(common::line_of(&text, "cell_size = 1e-4")),
+        "{e}"
+    );
 }
 
 #[test]
 fn every_bundled_scene_is_valid() {
     let dir = common::repo("scenes");
     let mut n = 0;
-    for entry in walk(&dir) {
+    for entry in common::toml_files(&dir) {
         Scene::load(&entry).unwrap_or_else(|e| panic!("{e}"));
         n += 1;
     }
     assert!(n >= 4, "found only {n} scenes");
-}
-
-fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).expect("scenes dir").flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            out.extend(walk(&p));
-        } else if p.extension().is_some_and(|x| x == "toml") {
-            out.push(p);
-        }
-    }
-    out
 }

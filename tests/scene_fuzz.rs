@@ -7,7 +7,6 @@
 mod common;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use macsph::scene::Scene;
@@ -56,24 +55,10 @@ fn parse_safely(text: &str, what: &str) -> bool {
     matches!(result, Ok(Ok(())))
 }
 
-fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            out.extend(files(&p));
-        } else if p.extension().is_some_and(|x| x == "toml") {
-            out.push(p);
-        }
-    }
-    out.sort();
-    out
-}
-
 fn seeds() -> Vec<String> {
-    let mut v: Vec<String> = files(&common::repo("scenes"))
+    let mut v: Vec<String> = common::toml_files(&common::repo("scenes"))
         .into_iter()
-        .chain(files(&common::repo("tests/fuzz_corpus")))
+        .chain(common::toml_files(&common::repo("tests/fuzz_corpus")))
         .map(|p| std::fs::read_to_string(p).unwrap())
         .collect();
     v.sort();
@@ -208,9 +193,7 @@ fn mutate(rng: &mut Rng, text: &str) -> String {
         3 | 4 => {
             // Replace a number by an extreme value.
             let starts: Vec<usize> = (0..bytes.len())
-                .filter(|&i| {
-                    bytes[i].is_ascii_digit() && (i == 0 || !is_number_char(bytes[i - 1]))
-                })
+                .filter(|&i| bytes[i].is_ascii_digit() && (i == 0 || !is_number_char(bytes[i - 1])))
                 .collect();
             if !starts.is_empty() {
                 let i = *rng.pick(&starts);
@@ -276,7 +259,11 @@ fn generate(rng: &mut Rng) -> String {
 #[test]
 fn mutated_bundled_scenes_never_panic_or_hang() {
     let seeds = seeds();
-    assert!(seeds.len() >= 10, "bundled scenes and corpus: {}", seeds.len());
+    assert!(
+        seeds.len() >= 10,
+        "bundled scenes and corpus: {}",
+        seeds.len()
+    );
     let mut rng = Rng(0x5EED_0001);
     let mut accepted = 0;
     let cases = 6000;
@@ -305,15 +292,15 @@ fn generated_scenes_never_panic_or_hang() {
 
 #[test]
 fn a_mac_scene_with_a_fine_spacing_is_refused_without_walking_its_lattice() {
-    let text = std::fs::read_to_string(common::repo("tests/fuzz_corpus/mac_fine_spacing.toml"))
-        .unwrap();
+    let text =
+        std::fs::read_to_string(common::repo("tests/fuzz_corpus/mac_fine_spacing.toml")).unwrap();
     let e = Scene::from_str(&text).expect_err("10^15 lattice points are refused");
     assert_eq!(e.field, "particles.spacing", "{e}");
 }
 
 #[test]
 fn the_corpus_parses_without_panic() {
-    for p in files(&common::repo("tests/fuzz_corpus")) {
+    for p in common::toml_files(&common::repo("tests/fuzz_corpus")) {
         let text = std::fs::read_to_string(&p).unwrap();
         let _ = parse_safely(&text, &p.display().to_string());
     }
