@@ -93,7 +93,10 @@ fn a_blow_up_leaves_a_readable_recording_without_nan() {
     let sph = s.entity("fluid/sph").expect("particles recorded");
     assert_eq!(sph.frames(layout::TIMELINE_STEP), 1);
     assert_eq!(
-        sph.times[layout::TIMELINE_STEP].iter().copied().collect::<Vec<_>>(),
+        sph.times[layout::TIMELINE_STEP]
+            .iter()
+            .copied()
+            .collect::<Vec<_>>(),
         vec![40]
     );
     let log = s.entity("log").expect("a log");
@@ -186,7 +189,11 @@ fn ctrl_c_finishes_the_recording_with_every_frame_so_far() {
         "every frame up to the stop"
     );
     let dt = s.entity("metrics/dt").expect("metrics recorded");
-    assert_eq!(dt.frames(layout::TIMELINE_STEP), rows.len(), "every metrics row");
+    assert_eq!(
+        dt.frames(layout::TIMELINE_STEP),
+        rows.len(),
+        "every metrics row"
+    );
     assert!(
         s.entity("log")
             .is_some_and(|l| l.texts().iter().any(|t| t.contains("stopped on request"))),
