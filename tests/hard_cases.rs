@@ -7,7 +7,7 @@
 //!   forces (`World::scripted_work`), beyond a slack of `ENERGY_SLACK` of the case's energy
 //!   scale (leap-frog's whole-step kinetic energy is an estimate, `v^{n+1/2} + ½dt·a^n`, and
 //!   wobbles at O(dt²) around the conserved one). The potential energy is gravity's plus the
-//!   elastic energy of compression (`Tait::internal_energy`): a weakly compressible liquid
+//!   elastic energy of compression (`Tait::elastic_energy`): a weakly compressible liquid
 //!   starts compressed by its own weight and gives that energy back as it expands;
 //! - the total mass and the particle count are unchanged.
 //!
@@ -63,7 +63,7 @@ struct Report {
 fn potential(world: &World) -> f64 {
     let p = &world.particles;
     let elastic: f64 = (0..p.len())
-        .map(|i| p.mass[i] as f64 * world.tait.internal_energy(p.rho[i]))
+        .map(|i| p.mass[i] as f64 * world.tait.elastic_energy(p.rho[i]))
         .sum();
     world.potential_energy() + elastic
 }

@@ -26,6 +26,19 @@ pub struct Tait {
 }
 
 impl Tait {
+    /// Elastic energy per unit mass stored in compressing the liquid from `ρ0` to `rho`, J/kg:
+    /// `e(ρ) = ∫_{ρ0}^{ρ} p/ρ'² dρ'` for eq. 6, in closed form
+    /// `P0·[(ρ⁶ − ρ0⁶)/(6ρ0⁷) + 1/ρ − 1/ρ0]`; 0 at or below `ρ0` when tension is clamped.
+    pub fn elastic_energy(&self, rho: f32) -> f64 {
+        let (rho0, p0) = (self.rho0 as f64, self.p0 as f64);
+        let r = if self.clamp_negative {
+            (rho as f64).max(rho0)
+        } else {
+            rho as f64
+        };
+        p0 * ((r.powi(6) - rho0.powi(6)) / (6.0 * rho0.powi(7)) + 1.0 / r - 1.0 / rho0)
+    }
+
     #[inline(always)]
     pub fn pressure(&self, rho: f32) -> f32 {
         let r = rho / self.rho0;
@@ -41,17 +54,6 @@ impl Tait {
     /// Density for a pressure (the inverse of eq. 6), kg/m³.
     pub fn density(&self, p: f32) -> f32 {
         self.rho0 * (p / self.p0 + 1.0).max(0.0).powf(1.0 / 7.0)
-    }
-
-    /// Elastic energy stored per unit mass at density `rho`, `∫_{ρ0}^{ρ} p(ρ')/ρ'² dρ'`
-    /// = `P0·[(ρ⁶/ρ0⁷ − 1/ρ0)/6 + 1/ρ − 1/ρ0]`, J/kg: the compression energy a weakly
-    /// compressible liquid gives back as it expands (zero below `ρ0` when there is no tension).
-    pub fn internal_energy(&self, rho: f32) -> f64 {
-        let (r, r0, b) = (rho as f64, self.rho0 as f64, self.p0 as f64);
-        if self.clamp_negative && r <= r0 {
-            return 0.0;
-        }
-        b * (((r / r0).powi(6) / r0 - 1.0 / r0) / 6.0 + 1.0 / r - 1.0 / r0)
     }
 }
 
