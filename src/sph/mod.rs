@@ -68,6 +68,8 @@ pub struct SphScratch {
     rho: Vec<f32>,
     /// Results in grid order: `(ax, ay, az, dρ/dt)`.
     out: Vec<Vec4>,
+    /// The walls' kernel gradient `Σ_b ψ ∇W_ib` in grid order.
+    wall_grad: Vec<Vec3>,
 }
 
 /// Which particles the SPH grid holds and which it computes.
@@ -89,6 +91,7 @@ fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
     s.vel.resize(n, Vec4::ZERO);
     s.rho.resize(n, 0.0);
     s.out.resize(n, Vec4::ZERO);
+    s.wall_grad.resize(n, Vec3::ZERO);
     s.pos
         .par_iter_mut()
         .zip(s.vel.par_iter_mut())
@@ -107,8 +110,10 @@ fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
 /// The one neighbour pass of a step: for every SPH-treated particle, the pressure
 /// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects
 /// `T`, and the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term `D`.
-/// `F` acts between a particle and the (resting) wall particles: wall friction, or nothing. Writes `a` (overwritten)
-/// and `drho` of SPH-treated particles; other particles are left as they are.
+/// `F` acts between a particle and the (resting) wall particles: wall friction, or nothing.
+/// Writes `a` (overwritten), `drho` and `wall_grad` (the walls' `Σ_b ψ ∇W_ib`, whose
+/// continuity term the integrator takes with the drifting velocity) of SPH-treated particles;
+/// other particles are left as they are.
 pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
     kernel: &Kernel,
     grid: &NeighbourGrid,
@@ -128,14 +133,21 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
     } else {
         f32::NEG_INFINITY
     };
-    let SphScratch { pos, vel, rho, out } = scratch;
+    let SphScratch {
+        pos,
+        vel,
+        rho,
+        out,
+        wall_grad,
+    } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let class = &particles.class;
     let sorted = &grid.sorted;
     out.par_iter_mut()
+        .zip(wall_grad.par_iter_mut())
         .enumerate()
         .with_min_len(256)
-        .for_each(|(ki, o)| {
+        .for_each(|(ki, (o, og))| {
             if !class[sorted[ki] as usize].is_sph_treated() {
                 return;
             }
@@ -175,7 +187,9 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                 }
             });
             // Walls: the particle's mirror image (its pressure extrapolated hydrostatically to
-            // the wall particle, mirrored normal velocity).
+            // the wall particle, mirrored normal velocity). The continuity term
+            // `Σ_b ψ (2 v_i)·∇W_ib` is left to the integrator as `2 v·Σ_b ψ ∇W_ib`.
+            let mut wg = Vec3A::ZERO;
             boundary
                 .grid
                 .runs_around(boundary.grid.layout.coords(Vec3::from(xi)), |run| {
@@ -189,7 +203,7 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                         // p_b/ρ_i² with p_b = p_i + ρ_i·g·(x_b − x_i), floored as the fluid's is.
                         let press_b = (press_i - wall_gravity.dot(d) / rho_i).max(press_floor);
                         acc -= grad * (b.w * (press_i + press_b));
-                        drho += b.w * 2.0 * vi.dot(grad);
+                        wg += grad * b.w;
                         acc += wall_term.accel(&Pair {
                             d,
                             r2,
@@ -202,18 +216,20 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                     }
                 });
             *o = Vec3::from(acc).extend(drho);
+            *og = Vec3::from(wg);
         });
     // Scatter back to particle order.
     let ptr = ScatterPtr {
         a: particles.a.as_mut_ptr(),
         drho: particles.drho.as_mut_ptr(),
+        wall_grad: particles.wall_grad.as_mut_ptr(),
     };
     let class = &particles.class;
     sorted
         .par_iter()
-        .zip(out.par_iter())
+        .zip(out.par_iter().zip(wall_grad.par_iter()))
         .with_min_len(4096)
-        .for_each(|(&i, o)| {
+        .for_each(|(&i, (o, g))| {
             let i = i as usize;
             if class[i].is_sph_treated() {
                 let ptr = &ptr;
@@ -221,6 +237,7 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                 unsafe {
                     *ptr.a.add(i) = o.truncate();
                     *ptr.drho.add(i) = o.w;
+                    *ptr.wall_grad.add(i) = *g;
                 }
             }
         });
@@ -238,6 +255,7 @@ pub struct WallPressure {
 struct ScatterPtr {
     a: *mut Vec3,
     drho: *mut f32,
+    wall_grad: *mut Vec3,
 }
 // SAFETY: used only for disjoint writes, see `forces`.
 unsafe impl Sync for ScatterPtr {}
@@ -254,7 +272,9 @@ pub fn shepard(
 ) {
     gather(grid, particles, scratch);
     let k = *kernel;
-    let SphScratch { pos, vel, rho, out } = scratch;
+    let SphScratch {
+        pos, vel, rho, out, ..
+    } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let class = &particles.class;
     let sorted = &grid.sorted;

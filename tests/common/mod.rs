@@ -67,3 +67,39 @@ pub fn line_of(text: &str, needle: &str) -> usize {
         .expect("needle")
         + 1
 }
+
+/// Assert no fluid particle is outside the container or inside a solid.
+pub fn assert_contained(world: &World, context: &str) {
+    for (i, x) in world.particles.x.iter().enumerate() {
+        assert!(
+            world.walls.container.contains(*x),
+            "{context}: particle {} at {x:?} outside the container",
+            world.particles.id[i]
+        );
+        for s in &world.walls.solids {
+            assert!(
+                !s.contains_strict(*x, 0.0),
+                "{context}: particle {} at {x:?} inside a solid",
+                world.particles.id[i]
+            );
+        }
+    }
+}
+
+/// Every `.toml` file under `dir`, recursively, sorted.
+pub fn toml_files(dir: &std::path::Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .flatten()
+    {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(toml_files(&p));
+        } else if p.extension().is_some_and(|x| x == "toml") {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}
