@@ -219,7 +219,10 @@ fn main() {
             count += 1;
         }
     }
-    let (rms, mean) = ((sq / count.max(1) as f64).sqrt(), depth / count.max(1) as f64);
+    let (rms, mean) = (
+        (sq / count.max(1) as f64).sqrt(),
+        depth / count.max(1) as f64,
+    );
     println!(
         "surface height field ({FIELD_N}×{FIELD_N} points, {m} samples): RMS |mixed − sph| {:.2} mm = {:.2} % of the mean height {:.4} m, largest {:.2} mm",
         rms * 1e3,

@@ -11,6 +11,7 @@ pub mod mac;
 pub mod metrics;
 pub mod observe;
 pub mod particles;
+pub mod plan;
 pub mod run;
 pub mod scene;
 pub mod sph;

@@ -35,6 +35,15 @@ enum Command {
         #[arg(long, value_enum)]
         mode: Option<Mode>,
     },
+    /// Print the step assembled from a scene: each stage in order, the effect that put it
+    /// there and the extra per-particle memory it costs.
+    Explain {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Solver mode, overriding the scene's.
+        #[arg(long, value_enum)]
+        mode: Option<Mode>,
+    },
 }
 
 #[derive(clap::Args)]
@@ -115,26 +124,7 @@ fn check(path: &Path, mode: Option<Mode>) -> anyhow::Result<()> {
         spec.time.end / dt as f64,
         spec.time.end
     );
-    println!("effects:");
-    for e in world.effect_lines() {
-        println!("  {e}");
-    }
-    if world.effect_lines().is_empty() {
-        println!("  (none)");
-    }
-    println!("step:");
-    for (k, s) in world.stages().iter().enumerate() {
-        println!(
-            "  {:>2}. {:<11} {} (+{} B/particle)",
-            k + 1,
-            s.stage.name(),
-            s.origin,
-            s.bytes_per_particle
-        );
-    }
-    for g in &world.gauges {
-        println!("gauge {} at x = {}, z = {}", g.name, g.x, g.z);
-    }
+    print!("{}", world.plan());
     Ok(())
 }
 
@@ -229,6 +219,9 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Run(args) => run_scene(args),
         Command::Check { scene, mode } => check(scene, *mode),
+        Command::Explain { scene, mode } => {
+            load(scene, *mode).map(|world| print!("{}", world.plan()))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,13 +5,16 @@ use std::collections::HashMap;
 use std::fmt;
 use std::time::Instant;
 
-use glam::{IVec3, Vec3};
+use glam::{IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
 use crate::control::{self, Controller, Param};
 use crate::coupling::{self, Coupling, Layout, MacState};
 use crate::effects::timed_force;
-use crate::effects::{ArtificialViscosity, DensityDiffusion, Gravity, NoDensityTerm, NoPairTerm};
+use crate::effects::{
+    ArtificialViscosity, DensityDiffusion, DensityTerm, Gravity, NoDensityTerm, NoPairTerm,
+    PairTerm, SurfaceTension, Xsph,
+};
 use crate::geometry::Aabb;
 use crate::mac::{MacGrid, MacStepStats};
 use crate::metrics::gauge::Gauge;
@@ -34,12 +37,16 @@ pub enum Stage {
     Shepard,
     /// Tait equation of state (eq. 6).
     Pressure,
+    /// Surface normals for surface tension (an extra neighbour pass).
+    Normals,
     /// The neighbour pass: pressure force, continuity, pair effects.
     SphForces,
     /// Gravity on SPH-treated particles.
     Gravity,
     /// Adaptive time step.
     TimeStep,
+    /// XSPH velocity smoothing added to the half-step velocities, before the kick.
+    Xsph,
     /// Leap-frog kick and drift (eq. 8).
     Integrate,
     /// Wall guard: nothing leaves the fluid region.
@@ -71,9 +78,11 @@ impl Stage {
             Stage::Neighbours => "neighbours",
             Stage::Shepard => "shepard",
             Stage::Pressure => "pressure",
+            Stage::Normals => "normals",
             Stage::SphForces => "sph_forces",
             Stage::Gravity => "gravity",
             Stage::TimeStep => "timestep",
+            Stage::Xsph => "xsph",
             Stage::Integrate => "integrate",
             Stage::Walls => "walls",
             Stage::Checks => "checks",
@@ -179,6 +188,11 @@ pub struct World {
     pub gauges: Vec<Gauge>,
     gravity: Option<Gravity>,
     viscosity: Option<ArtificialViscosity>,
+    xsph: Option<Xsph>,
+    /// Surface tension's `γ` (`effects.surface_tension`).
+    surface_tension: Option<f32>,
+    /// Surface normals in grid order: allocated only with surface tension.
+    normals: Vec<Vec3A>,
     diffusion: Option<DensityDiffusion>,
     wall_friction: Option<ArtificialViscosity>,
     grid: NeighbourGrid,
@@ -237,9 +251,14 @@ impl World {
         let gravity = spec.effects.gravity.map(|g| Gravity {
             g: Vec3::from(g.acceleration),
         });
-        let viscosity = spec.effects.viscosity.map(|v| match v {
-            ViscositySpec::Artificial { alpha } => ArtificialViscosity::new(alpha, c0, h),
-        });
+        let (viscosity, xsph) = match spec.effects.viscosity {
+            Some(ViscositySpec::Artificial { alpha }) => {
+                (Some(ArtificialViscosity::new(alpha, c0, h)), None)
+            }
+            Some(ViscositySpec::Xsph { epsilon }) => (None, Some(Xsph::new(epsilon, kernel))),
+            None => (None, None),
+        };
+        let surface_tension = spec.effects.surface_tension.map(|st| st.gamma);
 
         let diffusion = (spec.density.diffusion > 0.0).then(|| {
             DensityDiffusion::new(
@@ -344,6 +363,9 @@ impl World {
             gauges,
             gravity,
             viscosity,
+            xsph,
+            surface_tension,
+            normals: Vec::new(),
             diffusion,
             wall_friction,
             grid: NeighbourGrid::new(layout),
@@ -413,6 +435,16 @@ impl World {
             });
         }
         v.push(solver(Stage::Pressure, 0));
+        if let Some(gamma) = self.surface_tension {
+            v.push(StageInfo {
+                stage: Stage::Normals,
+                origin: format!(
+                    "effects.surface_tension (gamma = {gamma}): {}",
+                    SurfaceTension::NEEDS.what
+                ),
+                bytes_per_particle: SurfaceTension::NEEDS.bytes_per_particle,
+            });
+        }
         if mixed {
             v.extend([
                 solver(Stage::TimeStep, 0),
@@ -430,8 +462,17 @@ impl World {
             ]);
         }
         let mut pair = "sph solver".to_string();
-        if let Some(ViscositySpec::Artificial { alpha }) = &self.scene.spec.effects.viscosity {
-            pair += &format!(" + effects.viscosity (artificial, alpha = {alpha})");
+        match &self.scene.spec.effects.viscosity {
+            Some(ViscositySpec::Artificial { alpha }) => {
+                pair += &format!(" + effects.viscosity (artificial, alpha = {alpha})")
+            }
+            Some(ViscositySpec::Xsph { epsilon }) => {
+                pair += &format!(" + effects.viscosity (xsph, epsilon = {epsilon})")
+            }
+            None => {}
+        }
+        if let Some(gamma) = self.surface_tension {
+            pair += &format!(" + effects.surface_tension (gamma = {gamma})");
         }
         if let Some(f) = &self.scene.spec.effects.wall_friction {
             pair += &format!(" + effects.wall_friction (alpha = {})", f.alpha);
@@ -463,6 +504,16 @@ impl World {
         }
         if !mixed {
             v.push(solver(Stage::TimeStep, 0));
+        }
+        if let Some(ViscositySpec::Xsph { epsilon }) = &self.scene.spec.effects.viscosity {
+            v.push(StageInfo {
+                stage: Stage::Xsph,
+                origin: format!(
+                    "effects.viscosity (xsph, epsilon = {epsilon}): {}",
+                    Xsph::NEEDS.what
+                ),
+                bytes_per_particle: Xsph::NEEDS.bytes_per_particle,
+            });
         }
         v.push(solver(Stage::Integrate, 0));
         if mixed {
@@ -519,16 +570,28 @@ impl World {
         &self.stage_ms
     }
 
-    /// Active effects, one line each with their parameters.
+    /// Active effects, one line each with their parameters: what `[effects]` declares, the
+    /// density diffusion of `[density]` and the animator forces (script or live control).
     pub fn effect_lines(&self) -> Vec<String> {
         let mut v = Vec::new();
         if let Some(g) = &self.gravity {
             v.push(format!("gravity: acceleration = {:?} m/s²", g.g.to_array()));
         }
-        if let Some(ViscositySpec::Artificial { alpha }) = &self.scene.spec.effects.viscosity {
-            v.push(format!(
+        match &self.scene.spec.effects.viscosity {
+            Some(ViscositySpec::Artificial { alpha }) => v.push(format!(
                 "viscosity: artificial (Monaghan 1992), alpha = {alpha}, c0 = {} m/s, h = {} m",
                 self.params.c0, self.kernel.h
+            )),
+            Some(ViscositySpec::Xsph { epsilon }) => v.push(format!(
+                "viscosity: xsph velocity smoothing (Monaghan 1989), epsilon = {epsilon}, h = {} m",
+                self.kernel.h
+            )),
+            None => {}
+        }
+        if let Some(gamma) = self.surface_tension {
+            v.push(format!(
+                "surface_tension: cohesion and curvature (Akinci et al. 2013), gamma = {gamma}, support = {} m, rest density = {} kg/m³",
+                self.kernel.support, self.tait.rho0
             ));
         }
         if let Some(f) = &self.scene.spec.effects.wall_friction {
@@ -537,7 +600,22 @@ impl World {
                 f.alpha
             ));
         }
+        if self.diffusion.is_some() {
+            v.push(format!(
+                "density_diffusion: delta-SPH (Molteni & Colagrossi 2009, Fourtakas et al. 2019), delta = {}",
+                self.scene.spec.density.diffusion
+            ));
+        }
+        if let Some(origin) = self.forces_origin() {
+            v.push(format!("forces: {origin}"));
+        }
         v
+    }
+
+    /// Bytes of per-particle state held for declared effects (surface normals, XSPH
+    /// corrections), as allocated now; zero when no such effect is declared.
+    pub fn effect_state_bytes(&self) -> usize {
+        self.normals.capacity() * std::mem::size_of::<Vec3A>() + self.scratch.effect_bytes()
     }
 
     pub fn gravity(&self) -> Option<&Gravity> {
@@ -581,37 +659,16 @@ impl World {
                 }
             }
             Stage::Pressure => sph::equation_of_state(&self.tait, &mut self.particles),
-            Stage::SphForces => {
-                // Monomorphised per (viscosity, diffusion) choice: nothing undeclared is in the loop.
-                let (k, g, b, p, s) = (
-                    &self.kernel,
-                    &self.grid,
-                    &self.boundary,
-                    &mut self.particles,
-                    &mut self.scratch,
-                );
-                let wp = sph::WallPressure {
-                    gravity: self.gravity.map_or(Vec3::ZERO, |g| g.g),
-                    clamp_negative: self.tait.clamp_negative,
-                };
-                match (self.viscosity, self.diffusion, self.wall_friction) {
-                    (Some(v), Some(d), Some(f)) => sph::forces(k, g, b, v, d, f, wp, p, s),
-                    (Some(v), Some(d), None) => sph::forces(k, g, b, v, d, NoPairTerm, wp, p, s),
-                    (Some(v), None, Some(f)) => sph::forces(k, g, b, v, NoDensityTerm, f, wp, p, s),
-                    (Some(v), None, None) => {
-                        sph::forces(k, g, b, v, NoDensityTerm, NoPairTerm, wp, p, s)
-                    }
-                    (None, Some(d), Some(f)) => sph::forces(k, g, b, NoPairTerm, d, f, wp, p, s),
-                    (None, Some(d), None) => {
-                        sph::forces(k, g, b, NoPairTerm, d, NoPairTerm, wp, p, s)
-                    }
-                    (None, None, Some(f)) => {
-                        sph::forces(k, g, b, NoPairTerm, NoDensityTerm, f, wp, p, s)
-                    }
-                    (None, None, None) => {
-                        sph::forces(k, g, b, NoPairTerm, NoDensityTerm, NoPairTerm, wp, p, s)
-                    }
-                }
+            Stage::Normals => sph::normals(
+                &self.kernel,
+                &self.grid,
+                &self.particles,
+                &mut self.scratch,
+                &mut self.normals,
+            ),
+            Stage::SphForces => self.sph_forces(),
+            Stage::Xsph => {
+                sph::add_smoothing(&self.grid, self.scratch.smoothing(), &mut self.particles)
             }
             Stage::Gravity => {
                 if let Some(g) = &self.gravity {
@@ -639,6 +696,34 @@ impl World {
             Stage::Checks => return self.check(),
         }
         Ok(())
+    }
+
+    /// The neighbour pass, monomorphised for the declared pair effects: nothing undeclared is
+    /// in the loop. Viscosity models exclude each other (one `effects.viscosity`).
+    fn sph_forces(&mut self) {
+        let pass = Pass {
+            kernel: &self.kernel,
+            grid: &self.grid,
+            boundary: &self.boundary,
+            walls: sph::WallPressure {
+                gravity: self.gravity.map_or(Vec3::ZERO, |g| g.g),
+                clamp_negative: self.tait.clamp_negative,
+            },
+            particles: &mut self.particles,
+            scratch: &mut self.scratch,
+        };
+        let (diffusion, friction) = (self.diffusion, self.wall_friction);
+        let tension = self.surface_tension.map(|gamma| {
+            SurfaceTension::new(gamma, self.tait.rho0, self.kernel.support, &self.normals)
+        });
+        match (self.viscosity, self.xsph, tension) {
+            (Some(v), _, Some(t)) => pass.with_walls((v, t), diffusion, friction),
+            (Some(v), _, None) => pass.with_walls(v, diffusion, friction),
+            (None, Some(x), Some(t)) => pass.with_walls((x, t), diffusion, friction),
+            (None, Some(x), None) => pass.with_walls(x, diffusion, friction),
+            (None, None, Some(t)) => pass.with_walls(t, diffusion, friction),
+            (None, None, None) => pass.with_walls(NoPairTerm, diffusion, friction),
+        }
     }
 
     /// The stages of the MAC grid and the coupling (`mac` and `mixed` modes).
@@ -1018,7 +1103,8 @@ impl World {
         match p {
             Param::Viscosity => match spec.effects.viscosity {
                 Some(ViscositySpec::Artificial { alpha }) => Some(alpha),
-                None => None,
+                // XSPH's ε is another coefficient: the artificial α is not declared.
+                Some(ViscositySpec::Xsph { .. }) | None => None,
             },
             Param::WallFriction => spec.effects.wall_friction.map(|f| f.alpha),
             Param::Cfl => Some(self.params.cfl),
@@ -1062,6 +1148,48 @@ impl World {
                 s.origin.clone_from(&f.origin);
             }
         }
+    }
+}
+
+/// What the neighbour pass reads and writes, split-borrowed from the world while the pair
+/// terms are chosen.
+struct Pass<'a> {
+    kernel: &'a Kernel,
+    grid: &'a NeighbourGrid,
+    boundary: &'a Boundary,
+    walls: sph::WallPressure,
+    particles: &'a mut Particles,
+    scratch: &'a mut SphScratch,
+}
+
+impl Pass<'_> {
+    /// Choose the density term and the wall term, then run [`sph::forces`].
+    fn with_walls<T: PairTerm>(
+        self,
+        term: T,
+        diffusion: Option<DensityDiffusion>,
+        friction: Option<ArtificialViscosity>,
+    ) {
+        match (diffusion, friction) {
+            (Some(d), Some(f)) => self.run(term, d, f),
+            (Some(d), None) => self.run(term, d, NoPairTerm),
+            (None, Some(f)) => self.run(term, NoDensityTerm, f),
+            (None, None) => self.run(term, NoDensityTerm, NoPairTerm),
+        }
+    }
+
+    fn run<T: PairTerm, D: DensityTerm, F: PairTerm>(self, term: T, diffusion: D, wall_term: F) {
+        sph::forces(
+            self.kernel,
+            self.grid,
+            self.boundary,
+            term,
+            diffusion,
+            wall_term,
+            self.walls,
+            self.particles,
+            self.scratch,
+        );
     }
 }
 

@@ -53,7 +53,8 @@ use crate::scene::{SceneSpec, ViscositySpec};
 
 /// The MAC grid's kinematic viscosity in a mixed run, m²/s: the larger of `fluid.viscosity` and
 /// `α·h·c0/10`, the effective viscosity of Monaghan's artificial viscosity in 3D, when the scene
-/// declares it.
+/// declares it. XSPH smoothing has no fixed viscosity (it damps a fraction per step), so it adds
+/// none.
 pub fn grid_viscosity(spec: &SceneSpec) -> f64 {
     let nu = spec.fluid.viscosity as f64;
     match spec.effects.viscosity {
@@ -61,7 +62,7 @@ pub fn grid_viscosity(spec: &SceneSpec) -> f64 {
             let sph = alpha as f64 * spec.particles.h() as f64 * spec.fluid.c0() as f64 / 10.0;
             nu.max(sph)
         }
-        None => nu,
+        Some(ViscositySpec::Xsph { .. }) | None => nu,
     }
 }
 

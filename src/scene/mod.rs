@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 
 pub use error::{Locator, SceneError};
 pub use schema::*;
-pub use validate::{block_bounds, valid_name, MAX_SETS, MIN_SOUND_SPEED_RATIO};
+pub use validate::{
+    block_bounds, valid_name, MAX_SETS, MAX_SURFACE_TENSION, MIN_SOUND_SPEED_RATIO,
+};
 
 /// A loaded, validated scene.
 #[derive(Clone, Debug)]

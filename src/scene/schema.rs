@@ -327,6 +327,26 @@ pub struct EffectsSpec {
     /// Friction of the liquid on the walls.
     #[serde(default)]
     pub wall_friction: Option<WallFrictionSpec>,
+    /// Surface tension (cohesion and curvature) between fluid particles.
+    #[serde(default)]
+    pub surface_tension: Option<SurfaceTensionSpec>,
+}
+
+/// Surface tension after Akinci, Akinci & Teschner (2013): cohesion and curvature forces
+/// between fluid particles, `a_i = −γ Σ_j K_ij [m_j C(r) x̂_ij + (n_i − n_j)]`. Needs one surface
+/// normal per particle (an extra neighbour pass).
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceTensionSpec {
+    /// Akinci's coefficient `γ`, in the acceleration form above (the cohesion part scales as
+    /// `γ·ρ0` m/s², the curvature part as `γ` m/s²; it is not the physical `σ` in N/m), in
+    /// [0, 10]. Default 0.1.
+    #[serde(default = "default_gamma")]
+    pub gamma: f32,
+}
+
+fn default_gamma() -> f32 {
+    0.1
 }
 
 /// Wall friction: Monaghan's artificial viscosity between a fluid particle and the wall
@@ -364,6 +384,17 @@ pub enum ViscositySpec {
         #[serde(default = "default_alpha")]
         alpha: f32,
     },
+    /// XSPH velocity smoothing (Monaghan 1989) used as a viscosity: before each kick a
+    /// particle's velocity takes `δv_i = ε Σ_j (m_j/ρ̄_ij)(v_j − v_i) W_ij`.
+    Xsph {
+        /// Dimensionless `ε`, in [0, 1]. Default 0.1.
+        #[serde(default = "default_epsilon")]
+        epsilon: f32,
+    },
+}
+
+fn default_epsilon() -> f32 {
+    0.1
 }
 
 fn default_alpha() -> f32 {

@@ -15,6 +15,9 @@ pub const MAX_SETS: usize = 64;
 /// 10× the density error exceeds 1 %; below 3× the liquid is a gas.
 pub const MIN_SOUND_SPEED_RATIO: f32 = 3.0;
 
+/// The largest surface tension coefficient `γ` accepted (`effects.surface_tension.gamma`).
+pub const MAX_SURFACE_TENSION: f32 = 10.0;
+
 fn finite3(v: [f32; 3]) -> bool {
     v.iter().all(|c| c.is_finite())
 }
@@ -246,11 +249,28 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
         }
         g = Vec3::from(gr.acceleration).length();
     }
-    if let Some(ViscositySpec::Artificial { alpha }) = &spec.effects.viscosity {
-        if !(alpha.is_finite() && (0.0..=1.0).contains(alpha)) {
+    let (coef, value) = match spec.effects.viscosity {
+        Some(ViscositySpec::Artificial { alpha }) => ("alpha", alpha),
+        Some(ViscositySpec::Xsph { epsilon }) => ("epsilon", epsilon),
+        None => ("", 0.0),
+    };
+    if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
+        return Err(loc.error(
+            &format!("effects.viscosity.{coef}"),
+            format!("must lie in [0, 1], got {value}"),
+        ));
+    }
+    if let Some(st) = &spec.effects.surface_tension {
+        if !(st.gamma.is_finite() && (0.0..=MAX_SURFACE_TENSION).contains(&st.gamma)) {
             return Err(loc.error(
-                "effects.viscosity.alpha",
-                format!("must lie in [0, 1], got {alpha}"),
+                "effects.surface_tension.gamma",
+                format!("must lie in [0, {MAX_SURFACE_TENSION}], got {}", st.gamma),
+            ));
+        }
+        if spec.mode == Mode::Mac {
+            return Err(loc.error(
+                "effects.surface_tension",
+                "acts between SPH particles, and mode \"mac\" has none (use \"sph\" or \"mixed\")",
             ));
         }
     }

@@ -68,6 +68,20 @@ pub struct SphScratch {
     rho: Vec<f32>,
     /// Results in grid order: `(ax, ay, az, dρ/dt)`.
     out: Vec<Vec4>,
+    /// XSPH velocity corrections in grid order; empty unless a pair term smooths velocities.
+    smooth: Vec<Vec3A>,
+}
+
+impl SphScratch {
+    /// The velocity corrections of the last pass, in grid order (empty without XSPH).
+    pub fn smoothing(&self) -> &[Vec3A] {
+        &self.smooth
+    }
+
+    /// Bytes held for effects (not for the solver itself).
+    pub fn effect_bytes(&self) -> usize {
+        self.smooth.capacity() * std::mem::size_of::<Vec3A>()
+    }
 }
 
 /// Which particles the SPH grid holds and which it computes.
@@ -107,6 +121,7 @@ fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
 /// The one neighbour pass of a step: for every SPH-treated particle, the pressure
 /// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects
 /// `T`, and the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term `D`.
+/// When `T` smooths velocities (XSPH), its corrections are left in the scratch, in grid order.
 /// `F` acts between a particle and the (resting) wall particles: wall friction, or nothing. Writes `a` (overwritten)
 /// and `drho` of SPH-treated particles; other particles are left as they are.
 pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
@@ -128,15 +143,30 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
     } else {
         f32::NEG_INFINITY
     };
-    let SphScratch { pos, vel, rho, out } = scratch;
+    let SphScratch {
+        pos,
+        vel,
+        rho,
+        out,
+        smooth,
+    } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let class = &particles.class;
     let sorted = &grid.sorted;
+    if T::SMOOTHS {
+        smooth.resize(out.len(), Vec3A::ZERO);
+    }
+    // Without a smoothing term the pass writes no correction (`smooth` stays empty).
+    let smooth_out = DisjointWrites(smooth.as_mut_ptr());
     out.par_iter_mut()
         .enumerate()
         .with_min_len(256)
         .for_each(|(ki, o)| {
             if !class[sorted[ki] as usize].is_sph_treated() {
+                if T::SMOOTHS {
+                    // SAFETY: `smooth` has `out.len()` entries; each `ki` is written once.
+                    unsafe { *smooth_out.at(ki) = Vec3A::ZERO };
+                }
                 return;
             }
             let pi4 = pos[ki];
@@ -147,6 +177,7 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
             let rho_i = rho[ki];
             let mut acc = Vec3A::ZERO;
             let mut drho = 0.0f32;
+            let mut dv = Vec3A::ZERO;
             grid.runs_around(grid.layout.coords(Vec3::from(xi)), |run| {
                 for j in run {
                     let pj4 = pos[j];
@@ -163,17 +194,28 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                     acc -= grad * (m_j * (press_i + pj4.w));
                     let rho_j = rho[j];
                     drho += m_j * v.dot(grad) + diffusion.rate(d, r2, grad, rho_i, rho_j, m_j);
-                    acc += term.accel(&Pair {
+                    let pair = Pair {
                         d,
                         r2,
+                        r,
                         v,
                         rho_i,
                         rho_j,
                         m_j,
                         grad,
-                    });
+                        ki,
+                        kj: j,
+                    };
+                    acc += term.accel(&pair);
+                    if T::SMOOTHS {
+                        dv += term.smoothing(&pair);
+                    }
                 }
             });
+            if T::SMOOTHS {
+                // SAFETY: as above.
+                unsafe { *smooth_out.at(ki) = dv };
+            }
             // Walls: the particle's mirror image (its pressure extrapolated hydrostatically to
             // the wall particle, mirrored normal velocity).
             boundary
@@ -185,7 +227,8 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                         if r2 >= k.support2 || r2 <= 1e-12 {
                             continue;
                         }
-                        let grad = d * k.grad_factor(r2.sqrt());
+                        let r = r2.sqrt();
+                        let grad = d * k.grad_factor(r);
                         // p_b/ρ_i² with p_b = p_i + ρ_i·g·(x_b − x_i), floored as the fluid's is.
                         let press_b = (press_i - wall_gravity.dot(d) / rho_i).max(press_floor);
                         acc -= grad * (b.w * (press_i + press_b));
@@ -193,11 +236,14 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                         acc += wall_term.accel(&Pair {
                             d,
                             r2,
+                            r,
                             v: vi,
                             rho_i,
                             rho_j: rho_i,
                             m_j: b.w,
                             grad,
+                            ki,
+                            kj: ki,
                         });
                     }
                 });
@@ -235,6 +281,38 @@ pub struct WallPressure {
     pub clamp_negative: bool,
 }
 
+/// Writes from a parallel loop into disjoint elements of one slice.
+struct DisjointWrites<T>(*mut T);
+impl<T> DisjointWrites<T> {
+    /// # Safety
+    /// `k` must be in bounds and written by one thread only.
+    #[inline(always)]
+    unsafe fn at(&self, k: usize) -> *mut T {
+        self.0.add(k)
+    }
+}
+// SAFETY: used only for disjoint writes.
+unsafe impl<T> Sync for DisjointWrites<T> {}
+unsafe impl<T> Send for DisjointWrites<T> {}
+
+/// Add per-particle velocity corrections computed in grid order (the XSPH smoothing of the
+/// last pass) to the half-step velocities of SPH-treated particles.
+pub fn add_smoothing(grid: &NeighbourGrid, smoothing: &[Vec3A], particles: &mut Particles) {
+    let v_half = DisjointWrites(particles.v_half.as_mut_ptr());
+    let class = &particles.class;
+    grid.sorted
+        .par_iter()
+        .zip(smoothing.par_iter())
+        .with_min_len(4096)
+        .for_each(|(&i, dv)| {
+            let i = i as usize;
+            if class[i].is_sph_treated() {
+                // SAFETY: `sorted` holds each particle index at most once.
+                unsafe { *v_half.at(i) += Vec3::from(*dv) };
+            }
+        });
+}
+
 struct ScatterPtr {
     a: *mut Vec3,
     drho: *mut f32,
@@ -254,7 +332,9 @@ pub fn shepard(
 ) {
     gather(grid, particles, scratch);
     let k = *kernel;
-    let SphScratch { pos, vel, rho, out } = scratch;
+    let SphScratch {
+        pos, vel, rho, out, ..
+    } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let class = &particles.class;
     let sorted = &grid.sorted;
@@ -300,6 +380,42 @@ struct RhoPtr(*mut f32);
 // SAFETY: used only for disjoint writes.
 unsafe impl Sync for RhoPtr {}
 unsafe impl Send for RhoPtr {}
+
+/// Surface normals for surface tension (Akinci et al. 2013): `n_i = c Σ_j (m_j/ρ_j) ∇W_ij`
+/// with `c = 2h` the kernel's support, for every gridded particle, written in grid order into
+/// `normals` (resized to the grid). Walls are not in the sum. In the bulk `n ≈ 0`; at the free
+/// surface `|n|` is of order one.
+pub fn normals(
+    kernel: &Kernel,
+    grid: &NeighbourGrid,
+    particles: &Particles,
+    scratch: &mut SphScratch,
+    normals: &mut Vec<Vec3A>,
+) {
+    gather(grid, particles, scratch);
+    let k = *kernel;
+    let (pos, vel, rho) = (&scratch.pos, &scratch.vel, &scratch.rho);
+    normals.resize(grid.len(), Vec3A::ZERO);
+    normals
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(ki, n)| {
+            let xi = Vec3A::from_vec4(pos[ki]);
+            let mut sum = Vec3A::ZERO;
+            grid.runs_around(grid.layout.coords(Vec3::from(xi)), |run| {
+                for j in run {
+                    let d = xi - Vec3A::from_vec4(pos[j]);
+                    let r2 = d.length_squared();
+                    if r2 >= k.support2 || r2 <= 1e-12 {
+                        continue;
+                    }
+                    sum += d * (k.grad_factor(r2.sqrt()) * vel[j].w / rho[j]);
+                }
+            });
+            *n = sum * k.support;
+        });
+}
 
 /// Pressures of all SPH-treated particles from their densities.
 pub fn equation_of_state(tait: &Tait, particles: &mut Particles) {

@@ -1,0 +1,118 @@
+//! Surface tension (Akinci et al. 2013) pulls an elongated block of liquid in zero gravity
+//! towards a sphere, without moving its centre of mass or creating momentum.
+
+mod common;
+
+use glam::DVec3;
+use macsph::world::World;
+
+fn block(effects: &str) -> World {
+    common::world_from(&format!(
+        r#"
+[container]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.2, 0.2]
+
+[particles]
+spacing = 0.005
+
+[fluid]
+speed_of_sound = 10.0
+
+[[block]]
+name = "liquid"
+box = {{ min = [0.11, 0.08, 0.08], max = [0.19, 0.12, 0.12] }}
+
+[effects]
+{effects}
+"#
+    ))
+}
+
+/// Standard deviation of the positions along each axis, metres.
+fn spread(w: &World) -> DVec3 {
+    let x = &w.particles.x;
+    let n = x.len() as f64;
+    let mean = x.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n;
+    let var = x
+        .iter()
+        .map(|p| {
+            let d = p.as_dvec3() - mean;
+            d * d
+        })
+        .sum::<DVec3>()
+        / n;
+    DVec3::new(var.x.sqrt(), var.y.sqrt(), var.z.sqrt())
+}
+
+/// Total momentum `Σ m v` (of the half-step velocities that move the particles), kg·m/s,
+/// and the sum of `m |v|`, its scale.
+fn momentum(w: &World) -> (DVec3, f64) {
+    let p = &w.particles;
+    p.v_half
+        .iter()
+        .zip(&p.mass)
+        .fold((DVec3::ZERO, 0.0), |(sum, scale), (v, &m)| {
+            let mv = v.as_dvec3() * m as f64;
+            (sum + mv, scale + mv.length())
+        })
+}
+
+fn centre(w: &World) -> DVec3 {
+    let x = &w.particles.x;
+    x.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / x.len() as f64
+}
+
+const STEPS: usize = 1500;
+
+fn run(effects: &str) -> (World, DVec3) {
+    let mut w = block(effects);
+    let s0 = spread(&w);
+    for _ in 0..STEPS {
+        w.step().unwrap_or_else(|e| panic!("{e}"));
+    }
+    (w, s0)
+}
+
+#[test]
+fn a_long_block_in_zero_gravity_rounds_up_under_surface_tension() {
+    let (plain, s0) = run("viscosity = { model = \"artificial\", alpha = 0.05 }");
+    let (tense, _) = run(
+        "viscosity = { model = \"artificial\", alpha = 0.05 }\nsurface_tension = { gamma = 1.0 }",
+    );
+    let ratio = |s: DVec3| s.x / s.y.max(s.z);
+    println!(
+        "spread x / max(y, z): start {:.3}, without tension {:.3}, with tension {:.3} after {STEPS} steps ({:.3} s)",
+        ratio(s0),
+        ratio(spread(&plain)),
+        ratio(spread(&tense)),
+        tense.time
+    );
+    assert!((ratio(s0) - 2.0).abs() < 0.05, "a 2:1:1 block");
+    assert!(
+        (ratio(spread(&plain)) - ratio(s0)).abs() < 0.02,
+        "without tension nothing pulls the block into shape"
+    );
+    assert!(
+        ratio(spread(&tense)) < 1.3,
+        "surface tension must round the block towards a sphere (ratio 1)"
+    );
+    let s = spread(&tense);
+    assert!(
+        (s.y / s.z - 1.0).abs() < 0.01,
+        "the block's y-z symmetry is kept: {s:?}"
+    );
+
+    // Pair forces are antisymmetric: no drift of the centre of mass, no momentum made.
+    let (p, scale) = momentum(&tense);
+    let drift = (centre(&tense) - centre(&block(""))).length();
+    println!(
+        "momentum |Σ m v| = {:.3e} against Σ m|v| = {scale:.3e}; centre drift {drift:.3e} m",
+        p.length()
+    );
+    assert!(
+        scale > 0.0 && p.length() < 1e-6 * scale,
+        "momentum {p:?} against {scale:e}"
+    );
+    assert!(drift < 1e-6, "centre of mass drifted {drift:e} m");
+}
