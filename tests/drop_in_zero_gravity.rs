@@ -1,5 +1,6 @@
-//! Surface tension (Akinci et al. 2013) pulls an elongated block of liquid in zero gravity
-//! towards a sphere, without moving its centre of mass or creating momentum.
+//! A block of liquid in zero gravity: surface tension (Akinci et al. 2013) pulls it towards a
+//! sphere, and XSPH smoothing damps the oscillation that follows; neither moves the centre of
+//! mass or creates momentum.
 
 mod common;
 
@@ -66,12 +67,39 @@ fn centre(w: &World) -> DVec3 {
 const STEPS: usize = 1500;
 
 fn run(effects: &str) -> (World, DVec3) {
+    let (w, s0, _) = run_with_energy(effects);
+    (w, s0)
+}
+
+/// The world after [`STEPS`], its initial spread and its mean kinetic energy over the last
+/// third of the run (J).
+fn run_with_energy(effects: &str) -> (World, DVec3, f64) {
     let mut w = block(effects);
     let s0 = spread(&w);
-    for _ in 0..STEPS {
+    let mut energy = Vec::new();
+    for k in 0..STEPS {
         w.step().unwrap_or_else(|e| panic!("{e}"));
+        if 3 * k >= 2 * STEPS {
+            energy.push(w.kinetic_energy());
+        }
     }
-    (w, s0)
+    let mean = energy.iter().sum::<f64>() / energy.len() as f64;
+    (w, s0, mean)
+}
+
+/// Momentum must stay at round-off and the centre of mass where it was.
+fn assert_conserved(w: &World) {
+    let (p, scale) = momentum(w);
+    let drift = (centre(w) - centre(&block(""))).length();
+    println!(
+        "momentum |Σ m v| = {:.3e} against Σ m|v| = {scale:.3e}; centre drift {drift:.3e} m",
+        p.length()
+    );
+    assert!(
+        scale > 0.0 && p.length() < 1e-6 * scale,
+        "momentum {p:?} against {scale:e}"
+    );
+    assert!(drift < 1e-6, "centre of mass drifted {drift:e} m");
 }
 
 #[test]
@@ -104,15 +132,21 @@ fn a_long_block_in_zero_gravity_rounds_up_under_surface_tension() {
     );
 
     // Pair forces are antisymmetric: no drift of the centre of mass, no momentum made.
-    let (p, scale) = momentum(&tense);
-    let drift = (centre(&tense) - centre(&block(""))).length();
-    println!(
-        "momentum |Σ m v| = {:.3e} against Σ m|v| = {scale:.3e}; centre drift {drift:.3e} m",
-        p.length()
-    );
+    assert_conserved(&tense);
+}
+
+#[test]
+fn xsph_damps_the_oscillation_of_a_drop_and_keeps_its_momentum() {
+    let tension = "surface_tension = { gamma = 1.0 }";
+    let (_, _, free) = run_with_energy(tension);
+    let (smoothed, _, damped) = run_with_energy(&format!(
+        "{tension}\nviscosity = {{ model = \"xsph\", epsilon = 0.1 }}"
+    ));
+    println!("mean kinetic energy over the last third: inviscid {free:.3e} J, xsph {damped:.3e} J");
+    assert!(free > 0.0);
     assert!(
-        scale > 0.0 && p.length() < 1e-6 * scale,
-        "momentum {p:?} against {scale:e}"
+        damped < 0.5 * free,
+        "XSPH smoothing must damp the drop's oscillation: {damped:e} J against {free:e} J"
     );
-    assert!(drift < 1e-6, "centre of mass drifted {drift:e} m");
+    assert_conserved(&smoothed);
 }
