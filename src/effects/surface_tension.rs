@@ -10,9 +10,10 @@
 //! `C(r) = 32/(π c⁹) · { (c − r)³ r³ for c/2 < r ≤ c;  2(c − r)³ r³ − c⁶/64 for 0 < r ≤ c/2 }`,
 //!
 //! attractive at mid range and repulsive close in, so the liquid neither tears nor clusters.
-//! `n_i = c Σ_j (m_j/ρ_j) ∇W_ij` is the surface normal (zero in the bulk, about `−1/…` of the
-//! outward direction at the surface), computed for every particle in an extra neighbour pass
-//! before the forces (see [`crate::sph::normals`]); this is the state the effect needs.
+//! `n_i = c Σ_j (m_j/ρ_j) ∇W_ij` is the surface normal: zero in the bulk, of order one at the
+//! free surface and pointing into the liquid (`∇_i W_ij` points from `i` towards `j`), the
+//! sign convention of Akinci et al. It is computed for every particle in an extra neighbour
+//! pass before the forces (see [`crate::sph::normals`]); it is the state the effect needs.
 //!
 //! Walls are not in either sum (Akinci's adhesion term is not modelled): a wall neither wets
 //! nor repels, and the liquid touching it sees a free surface there. With equal masses the
