@@ -250,26 +250,11 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
             *o = Vec3::from(acc).extend(drho);
         });
     // Scatter back to particle order.
-    let ptr = ScatterPtr {
-        a: particles.a.as_mut_ptr(),
-        drho: particles.drho.as_mut_ptr(),
-    };
     let class = &particles.class;
-    sorted
-        .par_iter()
-        .zip(out.par_iter())
-        .with_min_len(4096)
-        .for_each(|(&i, o)| {
-            let i = i as usize;
-            if class[i].is_sph_treated() {
-                let ptr = &ptr;
-                // SAFETY: `sorted` holds each particle index at most once, so writes are disjoint.
-                unsafe {
-                    *ptr.a.add(i) = o.truncate();
-                    *ptr.drho.add(i) = o.w;
-                }
-            }
-        });
+    scatter_to_sph_treated(sorted, out, class, &mut particles.a, |a, o| {
+        *a = o.truncate()
+    });
+    scatter_to_sph_treated(sorted, out, class, &mut particles.drho, |d, o| *d = o.w);
 }
 
 /// How a wall particle takes its pressure from the fluid particle it acts on.
@@ -295,31 +280,42 @@ impl<T> DisjointWrites<T> {
 unsafe impl<T> Sync for DisjointWrites<T> {}
 unsafe impl<T> Send for DisjointWrites<T> {}
 
-/// Add per-particle velocity corrections computed in grid order (the XSPH smoothing of the
-/// last pass) to the half-step velocities of SPH-treated particles.
-pub fn add_smoothing(grid: &NeighbourGrid, smoothing: &[Vec3A], particles: &mut Particles) {
-    let v_half = DisjointWrites(particles.v_half.as_mut_ptr());
-    let class = &particles.class;
-    grid.sorted
+/// Bring results computed in grid order back to particle order: for every SPH-treated particle
+/// `i = grid_order[k]`, `write(&mut target[i], &values[k])`. Other particles are left alone.
+fn scatter_to_sph_treated<T: Send, V: Sync>(
+    grid_order: &[u32],
+    values: &[V],
+    class: &[ParticleClass],
+    target: &mut [T],
+    write: impl Fn(&mut T, &V) + Sync + Send,
+) {
+    assert!(class.len() == target.len() && grid_order.len() <= values.len());
+    let out = DisjointWrites(target.as_mut_ptr());
+    grid_order
         .par_iter()
-        .zip(smoothing.par_iter())
+        .zip(values.par_iter())
         .with_min_len(4096)
-        .for_each(|(&i, dv)| {
+        .for_each(|(&i, v)| {
             let i = i as usize;
             if class[i].is_sph_treated() {
-                // SAFETY: `sorted` holds each particle index at most once.
-                unsafe { *v_half.at(i) += Vec3::from(*dv) };
+                // SAFETY: `i < class.len() == target.len()` (indexing `class` checked it), and the
+                // grid holds each particle index at most once, so writes are disjoint.
+                unsafe { write(&mut *out.at(i), v) };
             }
         });
 }
 
-struct ScatterPtr {
-    a: *mut Vec3,
-    drho: *mut f32,
+/// Add per-particle velocity corrections computed in grid order (the XSPH smoothing of the
+/// last pass) to the half-step velocities of SPH-treated particles.
+pub fn add_smoothing(grid: &NeighbourGrid, smoothing: &[Vec3A], particles: &mut Particles) {
+    scatter_to_sph_treated(
+        &grid.sorted,
+        smoothing,
+        &particles.class,
+        &mut particles.v_half,
+        |v, dv| *v += Vec3::from(*dv),
+    );
 }
-// SAFETY: used only for disjoint writes, see `forces`.
-unsafe impl Sync for ScatterPtr {}
-unsafe impl Send for ScatterPtr {}
 
 /// Shepard re-initialisation of density, `ρ_i = Σ_j m_j W_ij / Σ_j (m_j/ρ_j) W_ij` over the
 /// gridded particles (self included): a kernel-weighted average of the neighbours' densities
@@ -360,26 +356,10 @@ pub fn shepard(
             });
             o.w = if den > 0.0 { num / den } else { rho[ki] };
         });
-    let rho_ptr = RhoPtr(particles.rho.as_mut_ptr());
-    let class = &particles.class;
-    sorted
-        .par_iter()
-        .zip(out.par_iter())
-        .with_min_len(4096)
-        .for_each(|(&i, o)| {
-            let i = i as usize;
-            if class[i].is_sph_treated() {
-                let p = &rho_ptr;
-                // SAFETY: disjoint writes, as in `forces`.
-                unsafe { *p.0.add(i) = o.w };
-            }
-        });
+    scatter_to_sph_treated(sorted, out, &particles.class, &mut particles.rho, |r, o| {
+        *r = o.w
+    });
 }
-
-struct RhoPtr(*mut f32);
-// SAFETY: used only for disjoint writes.
-unsafe impl Sync for RhoPtr {}
-unsafe impl Send for RhoPtr {}
 
 /// Surface normals for surface tension (Akinci et al. 2013): `n_i = c Σ_j (m_j/ρ_j) ∇W_ij`
 /// with `c = 2h` the kernel's support, for every gridded particle, written in grid order into
