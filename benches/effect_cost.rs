@@ -1,9 +1,12 @@
 //! The cost of each effect on `scenes/drop.toml` (71 724 particles): time per step of the scene
 //! as declared and of variants with one effect removed, swapped or added, all built from the
-//! same initial state and run interleaved (a few steps of each in turn), so that every variant
-//! sees the same machine load. Medians, and the mean where a stage runs only every few steps.
+//! same initial state and run interleaved (one step of each in turn), so that every variant
+//! sees the same machine load (each round starts with the next variant). The ratio to the scene as declared is taken round by round (the
+//! same step of each, run within a second of each other) and its median reported: on a shared
+//! machine the load drifts more between rounds than within one. Medians, and the mean where a
+//! stage runs only every few steps.
 //!
-//! `cargo bench --bench effect_cost [-- ROUNDS STEPS]` (defaults 8 rounds of 5 steps each,
+//! `cargo bench --bench effect_cost [-- ROUNDS STEPS]` (defaults 40 rounds of 1 step each,
 //! after 10 warm-up steps).
 
 use std::path::Path;
@@ -48,8 +51,8 @@ fn main() {
         .skip(1)
         .filter_map(|a| a.parse().ok())
         .collect();
-    let rounds = args.first().copied().unwrap_or(8);
-    let steps = args.get(1).copied().unwrap_or(5);
+    let rounds = args.first().copied().unwrap_or(40);
+    let steps = args.get(1).copied().unwrap_or(1);
     let warmup = 10;
 
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/drop.toml");
@@ -86,8 +89,11 @@ fn main() {
             v.world.step().unwrap_or_else(|e| panic!("{}: {e}", v.name));
         }
     }
-    for _ in 0..rounds {
-        for v in &mut variants {
+    let count = variants.len();
+    for round in 0..rounds {
+        // Each round starts with another variant, so none is always first.
+        for k in 0..count {
+            let v = &mut variants[(round + k) % count];
             for _ in 0..steps {
                 let t0 = Instant::now();
                 v.world.step().unwrap_or_else(|e| panic!("{}: {e}", v.name));
@@ -101,10 +107,18 @@ fn main() {
 
     let base_median = median(&variants[0].step_ms);
     let base_mean = mean(&variants[0].step_ms);
+    // Per round: a variant's time over the declared scene's in the same round.
+    let round_ms = |v: &Variant| -> Vec<f64> {
+        v.step_ms
+            .chunks(steps)
+            .map(|c| c.iter().sum::<f64>())
+            .collect()
+    };
+    let base_rounds = round_ms(&variants[0]);
     println!();
     println!(
-        "{:<24} {:>9} {:>9} {:>9} {:>7} {:>11} {:>7}",
-        "variant", "median ms", "mean ms", "Δ median", "ratio", "sph_forces", "B/part"
+        "{:<24} {:>9} {:>9} {:>11} {:>9} {:>11} {:>7}",
+        "variant", "median ms", "mean ms", "paired ratio", "Δ ms", "sph_forces", "B/part"
     );
     for v in &variants {
         let forces = v
@@ -113,19 +127,27 @@ fn main() {
             .iter()
             .position(|s| s.stage == Stage::SphForces)
             .map_or(f64::NAN, |k| median(&v.stage_ms[k]));
-        let med = median(&v.step_ms);
+        let ratios: Vec<f64> = round_ms(v)
+            .iter()
+            .zip(&base_rounds)
+            .map(|(t, b)| t / b)
+            .collect();
+        let ratio = median(&ratios);
         println!(
-            "{:<24} {:>9.2} {:>9.2} {:>+9.2} {:>7.3} {:>11.2} {:>7}",
+            "{:<24} {:>9.2} {:>9.2} {:>11.3} {:>+9.2} {:>11.2} {:>7}",
             v.name,
-            med,
+            median(&v.step_ms),
             mean(&v.step_ms),
-            med - base_median,
-            med / base_median,
+            ratio,
+            (ratio - 1.0) * base_median,
             forces,
             v.world.plan().bytes_per_particle()
         );
     }
-    println!("(Δ and ratio against `as declared`: median {base_median:.2} ms, mean {base_mean:.2} ms a step)");
+    println!(
+        "(paired ratio: median over rounds of the variant's time over `as declared`'s in the same round; \
+         Δ = (ratio − 1) × the declared scene's median {base_median:.2} ms; its mean is {base_mean:.2} ms)"
+    );
     println!();
     println!("stages that differ between variants (median ms; mean for shepard, which runs every 30 steps):");
     for v in &variants {
