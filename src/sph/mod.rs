@@ -70,6 +70,20 @@ pub struct SphScratch {
     out: Vec<Vec4>,
     /// The walls' kernel gradient `Σ_b ψ ∇W_ib` in grid order.
     wall_grad: Vec<Vec3>,
+    /// XSPH velocity corrections in grid order; empty unless a pair term smooths velocities.
+    smooth: Vec<Vec3A>,
+}
+
+impl SphScratch {
+    /// The velocity corrections of the last pass, in grid order (empty without XSPH).
+    pub fn smoothing(&self) -> &[Vec3A] {
+        &self.smooth
+    }
+
+    /// Bytes held for effects (not for the solver itself).
+    pub fn effect_bytes(&self) -> usize {
+        self.smooth.capacity() * std::mem::size_of::<Vec3A>()
+    }
 }
 
 /// Which particles the SPH grid holds and which it computes.
@@ -110,6 +124,7 @@ fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
 /// The one neighbour pass of a step: for every SPH-treated particle, the pressure
 /// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects
 /// `T`, and the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term `D`.
+/// When `T` smooths velocities (XSPH), its corrections are left in the scratch, in grid order.
 /// `F` acts between a particle and the (resting) wall particles: wall friction, or nothing.
 /// Writes `a` (overwritten), `drho` and `wall_grad` (the walls' `Σ_b ψ ∇W_ib`, whose
 /// continuity term the integrator takes with the drifting velocity) of SPH-treated particles;
@@ -139,16 +154,26 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
         rho,
         out,
         wall_grad,
+        smooth,
     } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let class = &particles.class;
     let sorted = &grid.sorted;
+    if T::SMOOTHS {
+        smooth.resize(out.len(), Vec3A::ZERO);
+    }
+    // Without a smoothing term the pass writes no correction (`smooth` stays empty).
+    let smooth_out = DisjointWrites(smooth.as_mut_ptr());
     out.par_iter_mut()
         .zip(wall_grad.par_iter_mut())
         .enumerate()
         .with_min_len(256)
         .for_each(|(ki, (o, og))| {
             if !class[sorted[ki] as usize].is_sph_treated() {
+                if T::SMOOTHS {
+                    // SAFETY: `smooth` has `out.len()` entries; each `ki` is written once.
+                    unsafe { *smooth_out.at(ki) = Vec3A::ZERO };
+                }
                 return;
             }
             let pi4 = pos[ki];
@@ -159,6 +184,7 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
             let rho_i = rho[ki];
             let mut acc = Vec3A::ZERO;
             let mut drho = 0.0f32;
+            let mut dv = Vec3A::ZERO;
             grid.runs_around(grid.layout.coords(Vec3::from(xi)), |run| {
                 for j in run {
                     let pj4 = pos[j];
@@ -175,17 +201,28 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                     acc -= grad * (m_j * (press_i + pj4.w));
                     let rho_j = rho[j];
                     drho += m_j * v.dot(grad) + diffusion.rate(d, r2, grad, rho_i, rho_j, m_j);
-                    acc += term.accel(&Pair {
+                    let pair = Pair {
                         d,
                         r2,
+                        r,
                         v,
                         rho_i,
                         rho_j,
                         m_j,
                         grad,
-                    });
+                        ki,
+                        kj: j,
+                    };
+                    acc += term.accel(&pair);
+                    if T::SMOOTHS {
+                        dv += term.smoothing(&pair);
+                    }
                 }
             });
+            if T::SMOOTHS {
+                // SAFETY: as above.
+                unsafe { *smooth_out.at(ki) = dv };
+            }
             // Walls: the particle's mirror image (its pressure extrapolated hydrostatically to
             // the wall particle, mirrored normal velocity). The continuity term
             // `Σ_b ψ (2 v_i)·∇W_ib` is left to the integrator as `2 v·Σ_b ψ ∇W_ib`.
@@ -199,7 +236,8 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                         if r2 >= k.support2 || r2 <= 1e-12 {
                             continue;
                         }
-                        let grad = d * k.grad_factor(r2.sqrt());
+                        let r = r2.sqrt();
+                        let grad = d * k.grad_factor(r);
                         // p_b/ρ_i² with p_b = p_i + ρ_i·g·(x_b − x_i), floored as the fluid's is.
                         let press_b = (press_i - wall_gravity.dot(d) / rho_i).max(press_floor);
                         acc -= grad * (b.w * (press_i + press_b));
@@ -207,11 +245,14 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
                         acc += wall_term.accel(&Pair {
                             d,
                             r2,
+                            r,
                             v: vi,
                             rho_i,
                             rho_j: rho_i,
                             m_j: b.w,
                             grad,
+                            ki,
+                            kj: ki,
                         });
                     }
                 });
@@ -219,28 +260,18 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
             *og = Vec3::from(wg);
         });
     // Scatter back to particle order.
-    let ptr = ScatterPtr {
-        a: particles.a.as_mut_ptr(),
-        drho: particles.drho.as_mut_ptr(),
-        wall_grad: particles.wall_grad.as_mut_ptr(),
-    };
     let class = &particles.class;
-    sorted
-        .par_iter()
-        .zip(out.par_iter().zip(wall_grad.par_iter()))
-        .with_min_len(4096)
-        .for_each(|(&i, (o, g))| {
-            let i = i as usize;
-            if class[i].is_sph_treated() {
-                let ptr = &ptr;
-                // SAFETY: `sorted` holds each particle index at most once, so writes are disjoint.
-                unsafe {
-                    *ptr.a.add(i) = o.truncate();
-                    *ptr.drho.add(i) = o.w;
-                    *ptr.wall_grad.add(i) = *g;
-                }
-            }
-        });
+    scatter_to_sph_treated(sorted, out, class, &mut particles.a, |a, o| {
+        *a = o.truncate()
+    });
+    scatter_to_sph_treated(sorted, out, class, &mut particles.drho, |d, o| *d = o.w);
+    scatter_to_sph_treated(
+        sorted,
+        wall_grad,
+        class,
+        &mut particles.wall_grad,
+        |g, w| *g = *w,
+    );
 }
 
 /// How a wall particle takes its pressure from the fluid particle it acts on.
@@ -252,14 +283,56 @@ pub struct WallPressure {
     pub clamp_negative: bool,
 }
 
-struct ScatterPtr {
-    a: *mut Vec3,
-    drho: *mut f32,
-    wall_grad: *mut Vec3,
+/// Writes from a parallel loop into disjoint elements of one slice.
+struct DisjointWrites<T>(*mut T);
+impl<T> DisjointWrites<T> {
+    /// # Safety
+    /// `k` must be in bounds and written by one thread only.
+    #[inline(always)]
+    unsafe fn at(&self, k: usize) -> *mut T {
+        self.0.add(k)
+    }
 }
-// SAFETY: used only for disjoint writes, see `forces`.
-unsafe impl Sync for ScatterPtr {}
-unsafe impl Send for ScatterPtr {}
+// SAFETY: used only for disjoint writes.
+unsafe impl<T> Sync for DisjointWrites<T> {}
+unsafe impl<T> Send for DisjointWrites<T> {}
+
+/// Bring results computed in grid order back to particle order: for every SPH-treated particle
+/// `i = grid_order[k]`, `write(&mut target[i], &values[k])`. Other particles are left alone.
+fn scatter_to_sph_treated<T: Send, V: Sync>(
+    grid_order: &[u32],
+    values: &[V],
+    class: &[ParticleClass],
+    target: &mut [T],
+    write: impl Fn(&mut T, &V) + Sync + Send,
+) {
+    assert!(class.len() == target.len() && grid_order.len() <= values.len());
+    let out = DisjointWrites(target.as_mut_ptr());
+    grid_order
+        .par_iter()
+        .zip(values.par_iter())
+        .with_min_len(4096)
+        .for_each(|(&i, v)| {
+            let i = i as usize;
+            if class[i].is_sph_treated() {
+                // SAFETY: `i < class.len() == target.len()` (indexing `class` checked it), and the
+                // grid holds each particle index at most once, so writes are disjoint.
+                unsafe { write(&mut *out.at(i), v) };
+            }
+        });
+}
+
+/// Add per-particle velocity corrections computed in grid order (the XSPH smoothing of the
+/// last pass) to the half-step velocities of SPH-treated particles.
+pub fn add_smoothing(grid: &NeighbourGrid, smoothing: &[Vec3A], particles: &mut Particles) {
+    scatter_to_sph_treated(
+        &grid.sorted,
+        smoothing,
+        &particles.class,
+        &mut particles.v_half,
+        |v, dv| *v += Vec3::from(*dv),
+    );
+}
 
 /// Shepard re-initialisation of density, `ρ_i = Σ_j m_j W_ij / Σ_j (m_j/ρ_j) W_ij` over the
 /// gridded particles (self included): a kernel-weighted average of the neighbours' densities
@@ -300,26 +373,46 @@ pub fn shepard(
             });
             o.w = if den > 0.0 { num / den } else { rho[ki] };
         });
-    let rho_ptr = RhoPtr(particles.rho.as_mut_ptr());
-    let class = &particles.class;
-    sorted
-        .par_iter()
-        .zip(out.par_iter())
-        .with_min_len(4096)
-        .for_each(|(&i, o)| {
-            let i = i as usize;
-            if class[i].is_sph_treated() {
-                let p = &rho_ptr;
-                // SAFETY: disjoint writes, as in `forces`.
-                unsafe { *p.0.add(i) = o.w };
-            }
-        });
+    scatter_to_sph_treated(sorted, out, &particles.class, &mut particles.rho, |r, o| {
+        *r = o.w
+    });
 }
 
-struct RhoPtr(*mut f32);
-// SAFETY: used only for disjoint writes.
-unsafe impl Sync for RhoPtr {}
-unsafe impl Send for RhoPtr {}
+/// Surface normals for surface tension (Akinci et al. 2013): `n_i = c Σ_j (m_j/ρ_j) ∇W_ij`
+/// with `c = 2h` the kernel's support, for every gridded particle, written in grid order into
+/// `normals` (resized to the grid). Walls are not in the sum. In the bulk `n ≈ 0`; at the free
+/// surface `|n|` is of order one.
+pub fn normals(
+    kernel: &Kernel,
+    grid: &NeighbourGrid,
+    particles: &Particles,
+    scratch: &mut SphScratch,
+    normals: &mut Vec<Vec3A>,
+) {
+    gather(grid, particles, scratch);
+    let k = *kernel;
+    let (pos, vel, rho) = (&scratch.pos, &scratch.vel, &scratch.rho);
+    normals.resize(grid.len(), Vec3A::ZERO);
+    normals
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(ki, n)| {
+            let xi = Vec3A::from_vec4(pos[ki]);
+            let mut sum = Vec3A::ZERO;
+            grid.runs_around(grid.layout.coords(Vec3::from(xi)), |run| {
+                for j in run {
+                    let d = xi - Vec3A::from_vec4(pos[j]);
+                    let r2 = d.length_squared();
+                    if r2 >= k.support2 || r2 <= 1e-12 {
+                        continue;
+                    }
+                    sum += d * (k.grad_factor(r2.sqrt()) * vel[j].w / rho[j]);
+                }
+            });
+            *n = sum * k.support;
+        });
+}
 
 /// Pressures of all SPH-treated particles from their densities.
 pub fn equation_of_state(tait: &Tait, particles: &mut Particles) {
