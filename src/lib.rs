@@ -15,4 +15,5 @@ pub mod run;
 pub mod scene;
 pub mod sph;
 pub mod stream;
+pub mod study;
 pub mod world;

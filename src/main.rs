@@ -13,6 +13,7 @@ use macsph::observe::Observer;
 use macsph::run::{self, Ending, RunOptions};
 use macsph::scene::{Mode, Scene};
 use macsph::stream::{self, StreamArgs};
+use macsph::study::reference::References;
 use macsph::world::World;
 
 /// macsph: the MAC–SPH mixed fluid model, with a Rerun visual debugger.
@@ -35,6 +36,24 @@ enum Command {
         #[arg(long, value_enum)]
         mode: Option<Mode>,
     },
+    /// Measure what accuracy costs in time: sweep scenes × knob values against published
+    /// references; write a CSV, a Markdown table, PNG charts and a Rerun recording.
+    Study(StudyArgs),
+}
+
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// The study to run: hydrostatic, dam_break, cavity or drop (default: all of them).
+    study: Option<String>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "recordings/study")]
+    out: PathBuf,
+    /// Tiny resolutions and short times: a smoke check of the whole pipeline (minutes).
+    #[arg(long)]
+    quick: bool,
+    /// Folder of the published reference data (default: ../shared/reference beside the crate).
+    #[arg(long, value_name = "DIR")]
+    reference: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -224,11 +243,49 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn study(args: &StudyArgs) -> anyhow::Result<()> {
+    let opts = macsph::study::StudyOptions {
+        name: args.study.clone(),
+        out: args.out.clone(),
+        quick: args.quick,
+        references: args
+            .reference
+            .clone()
+            .map_or_else(References::beside_crate, |dir| References { dir }),
+    };
+    let t0 = std::time::Instant::now();
+    let results = macsph::study::run_and_write(&opts, &mut |r| match &r.outcome {
+        Ok(m) => eprintln!(
+            "{} {}={}: {} in {:.1} s ({} steps, {} particles)",
+            r.study,
+            r.knob,
+            r.value,
+            m.errors
+                .iter()
+                .map(|(n, v)| format!("{n} {v:.3e}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            m.wall_seconds,
+            m.steps,
+            m.particles
+        ),
+        Err(e) => eprintln!("{} {}={}: failed: {e}", r.study, r.knob, r.value),
+    })?;
+    let runs: usize = results.iter().map(|r| r.records.len()).sum();
+    eprintln!(
+        "{runs} runs in {:.0} s; wrote {}",
+        t0.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(args) => run_scene(args),
         Command::Check { scene, mode } => check(scene, *mode),
+        Command::Study(args) => study(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,31 +7,30 @@ use macsph::metrics::surge_front;
 
 #[test]
 fn dam_break_front_follows_martin_moyce() {
-    let (header, rows) = common::read_csv(&common::reference("martin_moyce_1952_front.csv"));
-    assert_eq!(header, ["T", "Z"]);
+    let mm = common::references()
+        .martin_moyce()
+        .unwrap_or_else(|e| panic!("{e:#}"));
     let mut world = common::world("dam_break.toml");
     let a = 0.05715f64;
     let g = 9.81f64;
     let time_scale = (2.0 * g / a).sqrt();
     let mut checked = 0;
-    for row in rows.iter().filter(|r| r[0] <= 2.5) {
-        let t = row[0] / time_scale;
+    for &(t_ref, z_ref) in mm.front.iter().filter(|r| r.0 <= 2.5) {
+        let t = t_ref / time_scale;
         while world.time < t {
             world.step().unwrap_or_else(|e| panic!("{e}"));
         }
         let z = surge_front(&world) as f64 / a;
-        let err = (z - row[1]).abs() / row[1];
+        let err = (z - z_ref).abs() / z_ref;
         eprintln!(
             "T = {:.2}: Z = {z:.3} (Martin & Moyce {:.2}), error {:.1} %",
-            row[0],
-            row[1],
+            t_ref,
+            z_ref,
             err * 100.0
         );
         assert!(
             err < 0.10,
-            "T = {}: front Z = {z:.3}, Martin & Moyce {}: {:.1} % off",
-            row[0],
-            row[1],
+            "T = {t_ref}: front Z = {z:.3}, Martin & Moyce {z_ref}: {:.1} % off",
             err * 100.0
         );
         checked += 1;

@@ -5,6 +5,7 @@ mod common;
 
 use macsph::observe::NoopObserver;
 use macsph::run::{run, RunOptions};
+use macsph::study::errors::{hydrostatic_error, PressureProfile};
 
 #[test]
 fn hydrostatic_tank_settles_to_rho_g_depth() {
@@ -32,35 +33,17 @@ fn hydrostatic_tank_settles_to_rho_g_depth() {
     // The interior pressure field, layer by layer: particles further than 2h from the
     // side walls and the floor and deeper than 2h, binned by depth in layers one spacing thick;
     // each layer's mean pressure against ρ0·g·(its mean depth).
-    let c = world.walls.container;
     let margin = world.kernel.support;
-    let s = world.params.spacing;
-    let n_layers = (h0 / s).ceil() as usize + 1;
-    let mut sum_p = vec![0.0f64; n_layers];
-    let mut sum_d = vec![0.0f64; n_layers];
-    let mut count = vec![0usize; n_layers];
+    let mut profile = PressureProfile::new(world.params.spacing as f64, h0 as f64);
     let mut vmax = 0.0f32;
-    let mut samples = 0;
     while world.time < t_end {
         for _ in 0..10 {
             world.step().expect("step");
         }
-        samples += 1;
         vmax = vmax.max(world.max_speed());
-        for (x, p) in world.particles.x.iter().zip(&world.particles.p) {
-            let depth = surface - x.y;
-            let interior = depth > margin
-                && x.y > c.min.y + margin
-                && x.x > c.min.x + margin
-                && x.x < c.max.x - margin;
-            if interior {
-                let k = (depth / s) as usize;
-                sum_p[k] += *p as f64;
-                sum_d[k] += depth as f64;
-                count[k] += 1;
-            }
-        }
+        profile.sample(&world, surface, margin);
     }
+    let samples = profile.samples;
     assert!(
         vmax < 0.05 * speed_scale,
         "fastest particle {vmax} m/s against sqrt(gH) = {speed_scale} m/s"
@@ -70,28 +53,25 @@ fn hydrostatic_tank_settles_to_rho_g_depth() {
     // 2h of a free surface are one-sided (their pressure is clamped at zero) and the next 2h
     // see them, so there the bound is 2 % of the bottom pressure ρ0·g·H.
     let p_bottom = (rho0 * g * h0) as f64;
-    let mut worst = 0.0f64;
-    let mut worst_near = 0.0f64;
-    let mut layers = 0;
-    for k in 0..n_layers {
-        if count[k] < 10 * samples {
-            continue;
-        }
-        let depth = sum_d[k] / count[k] as f64;
-        let p = sum_p[k] / count[k] as f64;
-        let expect = (rho0 * g) as f64 * depth;
-        let err = (p - expect).abs() / expect;
+    let layers = profile.layers(10);
+    let rho_g = (rho0 * g) as f64;
+    for l in &layers {
+        let expect = rho_g * l.depth;
         eprintln!(
-            "depth {depth:.4} m: p = {p:.1} Pa, rho·g·depth = {expect:.1} Pa, error {:.2} %",
-            err * 100.0
+            "depth {:.4} m: p = {:.1} Pa, rho·g·depth = {expect:.1} Pa, error {:.2} %",
+            l.depth,
+            l.pressure,
+            (l.pressure - expect).abs() / expect * 100.0
         );
-        if depth > 2.0 * margin as f64 {
-            worst = worst.max(err);
-        } else {
-            worst_near = worst_near.max((p - expect).abs() / p_bottom);
-        }
-        layers += 1;
     }
+    let deep = 2.0 * margin as f64;
+    let (_, worst) = hydrostatic_error(&layers, rho_g, deep);
+    let worst_near = layers
+        .iter()
+        .filter(|l| l.depth <= deep)
+        .map(|l| (l.pressure - rho_g * l.depth).abs() / p_bottom)
+        .fold(0.0, f64::max);
+    let layers = layers.len();
     eprintln!(
         "surface {surface:.4} m, fastest {vmax:.4} m/s, worst deep layer {:.3} % of rho·g·depth, worst shallow layer {:.3} % of rho·g·H, {layers} layers",
         worst * 100.0,

@@ -3,50 +3,12 @@
 use glam::{DVec3, Vec3};
 use macsph::geometry::Aabb;
 use macsph::mac::{MacGrid, MacParams, WallKind, WallOverrides};
-use std::path::PathBuf;
-
-/// Points `(position, velocity)` along a centreline.
-type Profile = Vec<(f64, f64)>;
-
-/// `(y, u)` along the vertical centreline and `(x, v)` along the horizontal one.
-fn ghia() -> (Profile, Profile) {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/ghia_1982_re100.csv");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "reference data {} is missing ({e}); the cavity test compares against it",
-            path.display()
-        )
-    });
-    let (mut u, mut v) = (Vec::new(), Vec::new());
-    for line in text.lines() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') || line.starts_with('y') {
-            continue;
-        }
-        let f: Vec<f64> = line
-            .split(',')
-            .map(|s| {
-                s.trim()
-                    .parse()
-                    .unwrap_or_else(|_| panic!("bad number in {line:?}"))
-            })
-            .collect();
-        assert_eq!(f.len(), 4, "expected y,u,x,v in {line:?}");
-        u.push((f[0], f[1]));
-        v.push((f[2], f[3]));
-    }
-    assert!(
-        u.len() >= 10,
-        "too few reference points in {}",
-        path.display()
-    );
-    (u, v)
-}
+use macsph::study::errors::centreline_error;
+use macsph::study::reference::{Ghia, References};
 
 /// Runs the cavity on `n × n × 2` cells to steady state; returns the largest deviation from the
 /// reference at its points, in units of the lid speed.
-fn cavity(n: usize, ref_u: &[(f64, f64)], ref_v: &[(f64, f64)], verbose: bool) -> f64 {
+fn cavity(n: usize, ghia: &Ghia, verbose: bool) -> f64 {
     let h = 1.0 / n as f64;
     let lid = 1.0;
     let re = 100.0;
@@ -90,27 +52,24 @@ fn cavity(n: usize, ref_u: &[(f64, f64)], ref_v: &[(f64, f64)], verbose: bool) -
         }
     }
     let zmid = h;
-    let mut worst: f64 = 0.0;
-    for &(y, u_ref) in ref_u {
-        let u = g.velocity_at(DVec3::new(0.5, y, zmid)).x;
-        if verbose {
+    if verbose {
+        for &(y, u_ref) in &ghia.u {
+            let u = g.velocity_at(DVec3::new(0.5, y, zmid)).x;
             println!(
                 "u(0.5, {y:.4}) = {u:+.5}  Ghia {u_ref:+.5}  err {:+.4}",
                 u - u_ref
             );
         }
-        worst = worst.max((u - u_ref).abs());
-    }
-    for &(x, v_ref) in ref_v {
-        let v = g.velocity_at(DVec3::new(x, 0.5, zmid)).y;
-        if verbose {
+        for &(x, v_ref) in &ghia.v {
+            let v = g.velocity_at(DVec3::new(x, 0.5, zmid)).y;
             println!(
                 "v({x:.4}, 0.5) = {v:+.5}  Ghia {v_ref:+.5}  err {:+.4}",
                 v - v_ref
             );
         }
-        worst = worst.max((v - v_ref).abs());
     }
+    let at = |x: f64, y: f64| g.velocity_at(DVec3::new(x, y, zmid));
+    let worst = centreline_error(ghia, |y| at(0.5, y).x, |x| at(x, 0.5).y, lid).max * lid;
     println!(
         "{n}×{n}×2: t = {:.2} after {steps} steps, d|u|/dt = {change:e}, worst error {worst:.4} of the lid speed, {:.1} s",
         g.time(),
@@ -127,9 +86,12 @@ fn cavity(n: usize, ref_u: &[(f64, f64)], ref_v: &[(f64, f64)], verbose: bool) -
 /// like `h^1.5` from 16 × 16 to 32 × 32 (the scheme is second order in space: measured ×4).
 #[test]
 fn lid_driven_cavity_re100_matches_ghia() {
-    let (ref_u, ref_v) = ghia();
-    let coarse = cavity(16, &ref_u, &ref_v, false);
-    let fine = cavity(32, &ref_u, &ref_v, true);
+    let ghia = References::beside_crate()
+        .ghia_re100()
+        .unwrap_or_else(|e| panic!("{e:#}"));
+    assert!(ghia.u.len() >= 10, "too few reference points");
+    let coarse = cavity(16, &ghia, false);
+    let fine = cavity(32, &ghia, true);
     println!(
         "worst error: 16² {coarse:.4}, 32² {fine:.4} of the lid speed, ratio {:.2}",
         coarse / fine

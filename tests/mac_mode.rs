@@ -6,6 +6,7 @@ use glam::DVec3;
 use macsph::metrics;
 use macsph::particles::ParticleClass;
 use macsph::scene::Scene;
+use macsph::study::errors::centreline_error;
 use macsph::world::World;
 
 /// Every particle is a marker inside an open cell of the grid and inside the container.
@@ -36,8 +37,10 @@ fn cavity_scene_reaches_the_ghia_profile() {
         .class
         .iter()
         .all(|&c| c == ParticleClass::Mac));
-    let (_, rows) = common::read_csv(&common::reference("ghia_1982_re100.csv"));
-    assert!(rows.len() >= 10, "too few reference points");
+    let ghia = common::references()
+        .ghia_re100()
+        .unwrap_or_else(|e| panic!("{e:#}"));
+    assert!(ghia.u.len() >= 10, "too few reference points");
     let lid = 1.0;
     let t0 = std::time::Instant::now();
     let mut prev = world.mac_grid().unwrap().velocity(0).to_vec();
@@ -70,13 +73,8 @@ fn cavity_scene_reaches_the_ghia_profile() {
     );
     let g = world.mac_grid().unwrap();
     let zmid = 0.5 * world.walls.container.max.z as f64;
-    let mut worst: f64 = 0.0;
-    for r in &rows {
-        let (y, u_ref, x, v_ref) = (r[0], r[1], r[2], r[3]);
-        let u = g.velocity_at(DVec3::new(0.5, y, zmid)).x;
-        let v = g.velocity_at(DVec3::new(x, 0.5, zmid)).y;
-        worst = worst.max((u - u_ref).abs()).max((v - v_ref).abs());
-    }
+    let at = |x: f64, y: f64| g.velocity_at(DVec3::new(x, y, zmid));
+    let worst = centreline_error(&ghia, |y| at(0.5, y).x, |x| at(x, 0.5).y, lid).max * lid;
     println!(
         "cavity through World: steady at t = {:.2} s after {} steps, worst centreline error {:.4} of \
          the lid speed, {:.1} s",

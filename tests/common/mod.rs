@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use macsph::scene::Scene;
+use macsph::study::reference::References;
 use macsph::world::World;
 
 /// Path of a file under the repository.
@@ -11,37 +12,15 @@ pub fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
-/// Path of a file under `../shared/reference`, failing clearly when it is missing.
-pub fn reference(name: &str) -> PathBuf {
-    let p = repo("../shared/reference").join(name);
+/// The published reference data beside the repository, failing clearly when it is missing.
+pub fn references() -> References {
+    let refs = References::beside_crate();
     assert!(
-        p.exists(),
+        refs.dir.exists(),
         "reference data {} is missing (the shared/ folder must sit beside the repository)",
-        p.display()
+        refs.dir.display()
     );
-    p
-}
-
-/// Read a reference CSV (comment lines start with `#`), returning rows of numbers.
-pub fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).expect("reference file");
-    let mut lines = text
-        .lines()
-        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty());
-    let header = lines
-        .next()
-        .expect("header")
-        .split(',')
-        .map(|s| s.trim().to_string())
-        .collect();
-    let rows = lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.trim().parse::<f64>().expect("number"))
-                .collect()
-        })
-        .collect();
-    (header, rows)
+    refs
 }
 
 /// Load a bundled scene.

@@ -1,0 +1,392 @@
+//! The accuracy study (`macsph study`): sweeps of scenes × knob values, one run at a time, each
+//! run's error against a published reference (or, for the mixed model, against the finest
+//! pure-SPH run) beside what it cost in wall time; written out as a CSV, a Markdown table, PNG
+//! charts of error against cost and a Rerun recording of the charts.
+//!
+//! - [`reference`]: loading `../shared/reference/*.csv`;
+//! - [`errors`]: the error measures, pure functions of sampled series;
+//! - [`measure`]: running one configuration of a scene and measuring it;
+//! - [`plan`]: which scenes and knob values the full and the quick study sweep;
+//! - [`report`], [`plot`], [`font`], [`recording`]: the outputs.
+
+pub mod errors;
+pub mod font;
+pub mod measure;
+pub mod plan;
+pub mod plot;
+pub mod recording;
+pub mod reference;
+pub mod report;
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use crate::mac::PoissonSolver;
+use crate::scene::{Mode, Scene, SceneSpec};
+
+use measure::{Kind, Measured};
+use reference::References;
+
+/// One knob set to one value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Setting {
+    /// Particle spacing, metres. `h` keeps its ratio to the spacing, and a quasi-2D scene keeps
+    /// its thickness in particle layers.
+    Spacing(f32),
+    /// MAC cells along each side of the (square) cavity; markers at two per cell and axis, and
+    /// two cells of thickness.
+    Cells(usize),
+    /// Solver mode.
+    Mode(Mode),
+    /// The mixed model's SPH/MIXA limit below the initial surface, metres.
+    MixedDepth(f32),
+    /// The pressure Poisson solver.
+    Poisson(PoissonSolver),
+    /// The Poisson solver's relative residual tolerance.
+    Tolerance(f64),
+    /// Courant factor: SPH's `time.cfl`, or the grid's `mac.cfl` in `mac` mode.
+    Cfl(f32),
+    /// Upper bound on the step `time.max_dt`, seconds.
+    MaxDt(f32),
+    /// SPH's numerical speed of sound, m/s.
+    SoundSpeed(f32),
+}
+
+impl Setting {
+    /// The knob's name (a CSV value).
+    pub fn knob(&self) -> &'static str {
+        match self {
+            Setting::Spacing(_) => "spacing",
+            Setting::Cells(_) => "cells",
+            Setting::Mode(_) => "mode",
+            Setting::MixedDepth(_) => "mixed_depth",
+            Setting::Poisson(_) => "poisson",
+            Setting::Tolerance(_) => "tolerance",
+            Setting::Cfl(_) => "cfl",
+            Setting::MaxDt(_) => "max_dt",
+            Setting::SoundSpeed(_) => "speed_of_sound",
+        }
+    }
+
+    /// The value, as written in the CSV and the table.
+    pub fn value(&self) -> String {
+        match self {
+            Setting::Spacing(s) => format!("{s}"),
+            Setting::Cells(n) => format!("{n}"),
+            Setting::Mode(m) => m.name().to_string(),
+            Setting::MixedDepth(d) => format!("{d}"),
+            Setting::Poisson(p) => poisson_name(*p).to_string(),
+            Setting::Tolerance(t) => format!("{t:e}"),
+            Setting::Cfl(c) => format!("{c}"),
+            Setting::MaxDt(d) => format!("{d:e}"),
+            Setting::SoundSpeed(c) => format!("{c}"),
+        }
+    }
+
+    /// Apply to a scene. `layers_z`: the particle layers across a quasi-2D scene's thickness.
+    pub fn apply(&self, spec: &mut SceneSpec, layers_z: Option<u32>) {
+        match *self {
+            Setting::Spacing(s) => {
+                let ratio = spec.particles.h() / spec.particles.spacing;
+                spec.particles.spacing = s;
+                spec.particles.h = Some(ratio * s);
+                if let Some(n) = layers_z {
+                    set_thickness(spec, n as f32 * s);
+                }
+            }
+            Setting::Cells(n) => {
+                let c = &spec.container;
+                let cell = (c.max[0] - c.min[0]) / n as f32;
+                spec.mac.cell_size = Some(cell as f64);
+                spec.particles.spacing = 0.5 * cell;
+                spec.particles.h = None;
+                set_thickness(spec, 2.0 * cell);
+            }
+            Setting::Mode(m) => spec.mode = m,
+            Setting::MixedDepth(d) => {
+                spec.mixed = Some(crate::scene::MixedParams {
+                    limit: None,
+                    depth: Some(d),
+                })
+            }
+            Setting::Poisson(p) => spec.mac.poisson = p,
+            Setting::Tolerance(t) => spec.mac.tolerance = t,
+            Setting::Cfl(c) if spec.mode == Mode::Mac => spec.mac.cfl = c as f64,
+            Setting::Cfl(c) => spec.time.cfl = c,
+            Setting::MaxDt(d) => spec.time.max_dt = d,
+            Setting::SoundSpeed(c) => {
+                spec.fluid.speed_of_sound = Some(c);
+                spec.fluid.p0 = None;
+            }
+        }
+    }
+}
+
+/// The scene-file spelling of a Poisson solver.
+pub fn poisson_name(p: PoissonSolver) -> &'static str {
+    match p {
+        PoissonSolver::Sor => "sor",
+        PoissonSolver::Pcg => "pcg",
+        PoissonSolver::Mgpcg => "mgpcg",
+    }
+}
+
+/// Make a quasi-2D scene `t` metres thick in z: the container, every box block, and the gauges
+/// at mid-thickness.
+fn set_thickness(spec: &mut SceneSpec, t: f32) {
+    let z0 = spec.container.min[2];
+    spec.container.max[2] = z0 + t;
+    for b in spec.blocks.iter_mut() {
+        if let Some(bx) = b.box_.as_mut() {
+            bx.min[2] = z0;
+            bx.max[2] = z0 + t;
+        }
+    }
+    for g in spec.gauges.iter_mut() {
+        g.z = z0 + 0.5 * t;
+    }
+}
+
+/// One study: a scene, the settings every run starts from, and one sweep per knob.
+#[derive(Clone, Debug)]
+pub struct Study {
+    /// Name (`macsph study NAME`), also the entity and file names.
+    pub name: &'static str,
+    /// One line on what is compared with what.
+    pub about: &'static str,
+    /// The scene file's text.
+    pub scene_text: &'static str,
+    /// Particle layers across a quasi-2D scene's thickness (kept when the spacing changes).
+    pub layers_z: Option<u32>,
+    /// Applied to the scene before every run.
+    pub base: Vec<Setting>,
+    /// One knob per sweep, each value applied on top of `base`.
+    pub sweeps: Vec<Vec<Setting>>,
+    /// What is measured, and how long it runs.
+    pub kind: Kind,
+    /// The error measure the charts' Pareto front and the summary rank by.
+    pub primary: &'static str,
+}
+
+impl Study {
+    /// The scene with `base` and then `extra` applied, validated.
+    pub fn scene(&self, extra: &[Setting]) -> anyhow::Result<Scene> {
+        let mut scene = Scene::parse(
+            &PathBuf::from(format!("<study {}>", self.name)),
+            self.scene_text.to_string(),
+        )?;
+        for s in self.base.iter().chain(extra) {
+            s.apply(&mut scene.spec, self.layers_z);
+        }
+        scene
+            .revalidate()
+            .map_err(|e| anyhow::anyhow!("study {}, settings {extra:?}: {e}", self.name))?;
+        Ok(scene)
+    }
+}
+
+/// One run of a study: its knob values, errors and costs.
+#[derive(Clone, Debug)]
+pub struct RunRecord {
+    pub study: String,
+    /// The swept knob (`reference` for the reference run of a comparison).
+    pub knob: String,
+    pub value: String,
+    /// The run's effective settings (mode, spacing, h, …), name and value.
+    pub settings: Vec<(&'static str, String)>,
+    /// What was measured, or why the run failed.
+    pub outcome: Result<Measured, String>,
+}
+
+/// The effective settings of a scene, as CSV columns.
+pub fn describe(spec: &SceneSpec) -> Vec<(&'static str, String)> {
+    let grid = spec.mode != Mode::Sph;
+    let opt = |on: bool, s: String| if on { s } else { String::new() };
+    vec![
+        ("mode", spec.mode.name().to_string()),
+        ("spacing", format!("{}", spec.particles.spacing)),
+        ("h", format!("{}", spec.particles.h())),
+        (
+            "cell_size",
+            opt(
+                grid,
+                spec.mac.cell_size.map_or("auto".into(), |c| format!("{c}")),
+            ),
+        ),
+        (
+            "mixed_depth",
+            opt(
+                spec.mode == Mode::Mixed,
+                spec.mixed
+                    .and_then(|m| m.depth)
+                    .map_or(String::new(), |d| format!("{d}")),
+            ),
+        ),
+        ("poisson", opt(grid, poisson_name(spec.mac.poisson).into())),
+        ("tolerance", opt(grid, format!("{:e}", spec.mac.tolerance))),
+        (
+            "cfl",
+            if spec.mode == Mode::Mac {
+                format!("{}", spec.mac.cfl)
+            } else {
+                format!("{}", spec.time.cfl)
+            },
+        ),
+        ("max_dt", format!("{:e}", spec.time.max_dt)),
+        (
+            "speed_of_sound",
+            opt(spec.mode != Mode::Mac, format!("{}", spec.fluid.c0())),
+        ),
+    ]
+}
+
+/// Run every sweep of `study`, one run at a time; a configuration shared by several sweeps
+/// (the base values) runs once. `progress` is told about each run as it ends.
+pub fn run_study(
+    study: &Study,
+    refs: &References,
+    progress: &mut dyn FnMut(&RunRecord),
+) -> anyhow::Result<Vec<RunRecord>> {
+    let mut done: HashMap<String, Result<Measured, String>> = HashMap::new();
+    let mut records = Vec::new();
+    let baseline = match &study.kind {
+        Kind::Drop { reference, .. } => {
+            let scene = study.scene(reference)?;
+            let key = format!("{:?}", scene.spec);
+            let settings = describe(&scene.spec);
+            let (mut outcome, trace) = measure::drop_trace(scene, &study.kind).map_err(|e| {
+                anyhow::anyhow!("study {}: the reference run failed: {e}", study.name)
+            })?;
+            outcome.errors.extend(trace.against(&trace));
+            done.insert(key, Ok(outcome.clone()));
+            let rec = RunRecord {
+                study: study.name.into(),
+                knob: "reference".into(),
+                value: settings_label(reference),
+                settings,
+                outcome: Ok(outcome),
+            };
+            progress(&rec);
+            records.push(rec);
+            Some(trace)
+        }
+        _ => None,
+    };
+    for sweep in &study.sweeps {
+        for setting in sweep {
+            // A scene the settings make invalid is a failed run, reported like a blow-up.
+            let (settings, outcome) = match study.scene(std::slice::from_ref(setting)) {
+                Err(e) => (Vec::new(), Err(format!("{e:#}"))),
+                Ok(scene) => {
+                    let key = format!("{:?}", scene.spec);
+                    let settings = describe(&scene.spec);
+                    let outcome = match done.get(&key) {
+                        Some(o) => o.clone(),
+                        None => {
+                            let o = measure::measure(scene, &study.kind, refs, baseline.as_ref());
+                            done.insert(key, o.clone());
+                            o
+                        }
+                    };
+                    (settings, outcome)
+                }
+            };
+            let rec = RunRecord {
+                study: study.name.into(),
+                knob: setting.knob().into(),
+                value: setting.value(),
+                settings,
+                outcome,
+            };
+            progress(&rec);
+            records.push(rec);
+        }
+    }
+    Ok(records)
+}
+
+fn settings_label(settings: &[Setting]) -> String {
+    settings
+        .iter()
+        .map(|s| format!("{}={}", s.knob(), s.value()))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// What `macsph study` does.
+#[derive(Clone, Debug)]
+pub struct StudyOptions {
+    /// The study to run (one of [`plan::NAMES`]); `None` runs them all.
+    pub name: Option<String>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// The quick smoke-check sweep instead of the full one.
+    pub quick: bool,
+    pub references: References,
+}
+
+/// Chart size, pixels.
+const CHART_SIZE: (usize, usize) = (800, 520);
+
+/// Run the chosen studies and write their outputs to `opts.out`: `study.csv`, `study.md`,
+/// `<study>_<measure>.png` and `study.rrd`. The files are rewritten after each study, so a
+/// failure later keeps what earlier studies found. `progress` hears of every run.
+pub fn run_and_write(
+    opts: &StudyOptions,
+    progress: &mut dyn FnMut(&RunRecord),
+) -> anyhow::Result<Vec<report::StudyResult>> {
+    let studies: Vec<Study> = plan::studies(opts.quick)
+        .into_iter()
+        .filter(|s| opts.name.as_deref().is_none_or(|n| n == s.name))
+        .collect();
+    if studies.is_empty() {
+        anyhow::bail!(
+            "no study named {:?}; the studies are {}",
+            opts.name.as_deref().unwrap_or(""),
+            plan::NAMES.join(", ")
+        );
+    }
+    std::fs::create_dir_all(&opts.out).map_err(|e| {
+        anyhow::anyhow!(
+            "cannot create the output folder {}: {e}",
+            opts.out.display()
+        )
+    })?;
+    let mut results = Vec::new();
+    for study in studies {
+        let records = run_study(&study, &opts.references, progress)?;
+        results.push(report::StudyResult { study, records });
+        write_outputs(opts, &results)?;
+    }
+    Ok(results)
+}
+
+fn write_outputs(opts: &StudyOptions, results: &[report::StudyResult]) -> anyhow::Result<()> {
+    let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
+        let path = opts.out.join(name);
+        std::fs::write(&path, bytes)
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    };
+    write("study.csv", report::csv(results).as_bytes())?;
+    let heading = format!(
+        "## Accuracy study{}\n\nWall time is the time spent stepping, on a shared machine: \
+         compare within a study, not across days.",
+        if opts.quick { " (quick)" } else { "" }
+    );
+    write("study.md", report::markdown(results, &heading).as_bytes())?;
+    let mut figures = Vec::new();
+    for r in results {
+        let mut charts = Vec::new();
+        for (measure, chart) in r.charts() {
+            let png = plot::render(&chart, CHART_SIZE.0, CHART_SIZE.1).to_png()?;
+            write(&format!("{}_{measure}.png", r.study.name), &png)?;
+            charts.push((measure, png));
+        }
+        figures.push(recording::StudyFigures {
+            name: r.study.name,
+            charts,
+            table: report::markdown(std::slice::from_ref(r), ""),
+        });
+    }
+    recording::write(&opts.out.join("study.rrd"), &figures)
+}

@@ -1,0 +1,170 @@
+//! What the studies sweep. The full study is run by hand (about half an hour on 2 busy cores); the
+//! quick one is a smoke check of the whole pipeline at tiny resolutions and short times.
+
+use crate::mac::PoissonSolver;
+use crate::scene::Mode as SolverMode;
+
+use super::measure::Kind;
+use super::{Setting, Study};
+
+const HYDROSTATIC: &str = include_str!("../../scenes/hydrostatic.toml");
+const DAM_BREAK: &str = include_str!("../../scenes/dam_break.toml");
+const CAVITY: &str = include_str!("../../scenes/cavity.toml");
+const DROP: &str = include_str!("../../scenes/drop.toml");
+
+/// The Martin & Moyce column width, metres (`scenes/dam_break.toml`).
+const A: f32 = 0.05715;
+
+/// The names `macsph study` accepts.
+pub const NAMES: [&str; 4] = ["hydrostatic", "dam_break", "cavity", "drop"];
+
+/// Every study, full or quick.
+pub fn studies(quick: bool) -> Vec<Study> {
+    use Setting::*;
+    let list = |v: &[Setting]| v.to_vec();
+    if quick {
+        vec![
+            Study {
+                name: "hydrostatic",
+                about: "tank at rest: pressure profile against rho·g·depth",
+                scene_text: HYDROSTATIC,
+                layers_z: Some(4),
+                base: list(&[Spacing(0.02)]),
+                sweeps: vec![
+                    list(&[Spacing(0.02), Spacing(0.0167)]),
+                    list(&[Cfl(0.2), Cfl(0.25)]),
+                    list(&[SoundSpeed(15.0), SoundSpeed(20.0)]),
+                ],
+                kind: Kind::Hydrostatic {
+                    settle: 0.2,
+                    average: 0.1,
+                },
+                primary: "pressure_l2",
+            },
+            Study {
+                name: "dam_break",
+                about: "dam break: front Z(T) and height H(tau) against Martin & Moyce (1952)",
+                scene_text: DAM_BREAK,
+                layers_z: Some(5),
+                base: list(&[Spacing(A / 8.0)]),
+                sweeps: vec![
+                    list(&[Spacing(A / 8.0), Spacing(A / 10.0)]),
+                    list(&[Cfl(0.2), Cfl(0.25)]),
+                    list(&[SoundSpeed(15.0), SoundSpeed(20.0)]),
+                ],
+                kind: Kind::DamBreak { until: 0.1 },
+                primary: "front_rms",
+            },
+            Study {
+                name: "cavity",
+                about: "lid-driven cavity, Re = 100, MAC: centrelines against Ghia et al. (1982)",
+                scene_text: CAVITY,
+                layers_z: None,
+                base: list(&[Cells(12)]),
+                sweeps: vec![
+                    list(&[Cells(8), Cells(12)]),
+                    list(&[Poisson(PoissonSolver::Pcg), Poisson(PoissonSolver::Mgpcg)]),
+                    list(&[Tolerance(1e-3), Tolerance(1e-6)]),
+                ],
+                kind: Kind::Cavity { until: 3.0 },
+                primary: "centreline_max",
+            },
+            Study {
+                name: "drop",
+                about: "drop: mixed against the finest pure-SPH run (a reference run, not truth)",
+                scene_text: DROP,
+                layers_z: None,
+                base: list(&[Spacing(0.02), Mode(SolverMode::Mixed), MixedDepth(0.15)]),
+                sweeps: vec![
+                    list(&[Mode(SolverMode::Sph), Mode(SolverMode::Mixed)]),
+                    list(&[MixedDepth(0.15), MixedDepth(0.165)]),
+                ],
+                kind: Kind::Drop {
+                    reference: list(&[Spacing(0.02), Mode(SolverMode::Sph)]),
+                    until: 0.2,
+                    gauge_every: 0.025,
+                    field_every: 0.1,
+                    field_n: 4,
+                },
+                primary: "gauge_rms_m",
+            },
+        ]
+    } else {
+        vec![
+            Study {
+                name: "hydrostatic",
+                about: "tank at rest: pressure profile against rho·g·depth",
+                scene_text: HYDROSTATIC,
+                layers_z: Some(4),
+                base: list(&[Spacing(0.01)]),
+                sweeps: vec![
+                    list(&[Spacing(0.02), Spacing(0.01), Spacing(0.0067)]),
+                    list(&[Cfl(0.15), Cfl(0.25), Cfl(0.3)]),
+                    list(&[SoundSpeed(10.0), SoundSpeed(20.0), SoundSpeed(40.0)]),
+                ],
+                kind: Kind::Hydrostatic {
+                    settle: 0.4,
+                    average: 0.2,
+                },
+                primary: "pressure_l2",
+            },
+            Study {
+                name: "dam_break",
+                about: "dam break: front Z(T) and height H(tau) against Martin & Moyce (1952)",
+                scene_text: DAM_BREAK,
+                layers_z: Some(7),
+                // The scene's `max_dt = 1e-4` would bind at a/10 and hide the cfl and c0 knobs.
+                base: list(&[Spacing(A / 10.0), MaxDt(1e-3)]),
+                sweeps: vec![
+                    list(&[Spacing(A / 10.0), Spacing(A / 15.0), Spacing(A / 20.0)]),
+                    list(&[Cfl(0.15), Cfl(0.25), Cfl(0.3)]),
+                    list(&[SoundSpeed(10.0), SoundSpeed(20.0), SoundSpeed(30.0)]),
+                ],
+                kind: Kind::DamBreak { until: 0.4 },
+                primary: "front_rms",
+            },
+            Study {
+                name: "cavity",
+                about: "lid-driven cavity, Re = 100, MAC: centrelines against Ghia et al. (1982)",
+                scene_text: CAVITY,
+                layers_z: None,
+                base: list(&[Cells(32)]),
+                sweeps: vec![
+                    list(&[Cells(16), Cells(24), Cells(32), Cells(40)]),
+                    list(&[
+                        Poisson(PoissonSolver::Sor),
+                        Poisson(PoissonSolver::Pcg),
+                        Poisson(PoissonSolver::Mgpcg),
+                    ]),
+                    list(&[Tolerance(1e-2), Tolerance(1e-4), Tolerance(1e-6)]),
+                    list(&[Cfl(0.25), Cfl(0.5), Cfl(0.9)]),
+                ],
+                kind: Kind::Cavity { until: 25.0 },
+                primary: "centreline_max",
+            },
+            Study {
+                name: "drop",
+                about: "drop: mixed against the finest pure-SPH run (a reference run, not truth)",
+                scene_text: DROP,
+                layers_z: None,
+                // With the default cell (2.5 spacings) the drop's mixed layout fits at spacing
+                // 0.02 m only for depths 0.145–0.17 m (`macsph check --mode mixed`).
+                base: list(&[Spacing(0.02), Mode(SolverMode::Mixed), MixedDepth(0.15)]),
+                sweeps: vec![
+                    list(&[Mode(SolverMode::Sph), Mode(SolverMode::Mixed)]),
+                    list(&[MixedDepth(0.145), MixedDepth(0.15), MixedDepth(0.165)]),
+                    list(&[Poisson(PoissonSolver::Sor), Poisson(PoissonSolver::Mgpcg)]),
+                    list(&[Tolerance(1e-3), Tolerance(1e-6)]),
+                ],
+                kind: Kind::Drop {
+                    reference: list(&[Spacing(0.016), Mode(SolverMode::Sph)]),
+                    until: 0.4,
+                    gauge_every: 0.02,
+                    field_every: 0.1,
+                    field_n: 8,
+                },
+                primary: "gauge_rms_m",
+            },
+        ]
+    }
+}

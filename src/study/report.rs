@@ -1,0 +1,284 @@
+//! The study's outputs: the CSV of every run, the Markdown table, the charts, and which knob
+//! buys the most accuracy per second.
+
+use std::fmt::Write as _;
+
+use super::plot::{pareto_front, Chart, Line};
+use super::{RunRecord, Study};
+
+/// A study and its runs.
+#[derive(Clone, Debug)]
+pub struct StudyResult {
+    pub study: Study,
+    pub records: Vec<RunRecord>,
+}
+
+impl StudyResult {
+    /// Error measure names, in order of first appearance.
+    pub fn measures(&self) -> Vec<&'static str> {
+        measures(std::slice::from_ref(self))
+    }
+
+    /// The swept knobs, in sweep order.
+    pub fn knobs(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for r in &self.records {
+            if r.knob != "reference" && !out.contains(&r.knob) {
+                out.push(r.knob.clone());
+            }
+        }
+        out
+    }
+
+    /// `(wall seconds, error)` of the knob's successful runs, in sweep order.
+    pub fn points(&self, knob: &str, measure: &str) -> Vec<(f64, f64)> {
+        self.records
+            .iter()
+            .filter(|r| r.knob == knob)
+            .filter_map(|r| r.outcome.as_ref().ok())
+            .filter_map(|m| m.error(measure).map(|e| (m.wall_seconds, e)))
+            .collect()
+    }
+
+    /// The Pareto front of every run of the study in `measure`.
+    pub fn front(&self, measure: &str) -> Vec<(f64, f64)> {
+        let all: Vec<(f64, f64)> = self
+            .knobs()
+            .iter()
+            .flat_map(|k| self.points(k, measure))
+            .collect();
+        pareto_front(&all)
+    }
+
+    /// One chart per error measure: error against wall time, a line per knob.
+    pub fn charts(&self) -> Vec<(&'static str, Chart)> {
+        self.measures()
+            .into_iter()
+            .map(|m| {
+                let lines = self
+                    .knobs()
+                    .into_iter()
+                    .map(|k| Line {
+                        points: self.points(&k, m),
+                        label: k,
+                    })
+                    .collect();
+                let chart = Chart {
+                    title: format!("{}: {m} against wall time", self.study.name),
+                    x_label: "wall time (s)".into(),
+                    y_label: m.into(),
+                    lines,
+                };
+                (m, chart)
+            })
+            .collect()
+    }
+}
+
+fn measures(results: &[StudyResult]) -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for r in results.iter().flat_map(|s| &s.records) {
+        if let Ok(m) = &r.outcome {
+            for (name, _) in &m.errors {
+                if !out.contains(name) {
+                    out.push(name);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// A number to 3 significant digits.
+pub fn sig3(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let e = v.abs().log10().floor() as i32;
+    if !(-3..5).contains(&e) {
+        return format!("{v:.2e}");
+    }
+    format!("{v:.*}", (2 - e).max(0) as usize)
+}
+
+/// The CSV of every run of every study: settings, error measures (empty where a study does
+/// not measure it), costs and status.
+pub fn csv(results: &[StudyResult]) -> String {
+    let measures = measures(results);
+    let setting_names: Vec<&str> = results
+        .iter()
+        .flat_map(|s| &s.records)
+        .find(|r| !r.settings.is_empty())
+        .map(|r| r.settings.iter().map(|s| s.0).collect())
+        .unwrap_or_default();
+    let mut out = String::from("study,knob,value");
+    for n in &setting_names {
+        let _ = write!(out, ",{n}");
+    }
+    for m in &measures {
+        let _ = write!(out, ",{m}");
+    }
+    out.push_str(",wall_s,wall_s_per_sim_s,steps,particles,status\n");
+    for r in results.iter().flat_map(|s| &s.records) {
+        let _ = write!(out, "{},{},{}", r.study, r.knob, r.value);
+        for n in &setting_names {
+            let v = r.settings.iter().find(|s| s.0 == *n).map_or("", |s| &s.1);
+            let _ = write!(out, ",{v}");
+        }
+        match &r.outcome {
+            Ok(m) => {
+                for name in &measures {
+                    match m.error(name) {
+                        Some(e) => {
+                            let _ = write!(out, ",{e:e}");
+                        }
+                        None => out.push(','),
+                    }
+                }
+                let _ = writeln!(
+                    out,
+                    ",{:.3},{:.3},{},{},ok",
+                    m.wall_seconds,
+                    m.wall_per_sim_second(),
+                    m.steps,
+                    m.particles
+                );
+            }
+            Err(e) => {
+                out.push_str(&",".repeat(measures.len() + 4));
+                let _ = writeln!(out, ",\"failed: {}\"", e.replace('"', "'"));
+            }
+        }
+    }
+    out
+}
+
+/// How much accuracy a knob buys: from its cheapest run to its most accurate one.
+#[derive(Clone, Debug)]
+pub struct Gain {
+    pub knob: String,
+    /// `(wall seconds, error)` of the cheapest and of the most accurate run.
+    pub cheapest: (f64, f64),
+    pub best: (f64, f64),
+}
+
+impl Gain {
+    /// Decades of error removed per decade of wall time spent; infinite when the most accurate
+    /// run is also the cheapest.
+    pub fn decades_per_decade(&self) -> f64 {
+        let de = (self.cheapest.1 / self.best.1).log10();
+        let dc = (self.best.0 / self.cheapest.0).log10();
+        if dc <= 0.0 {
+            f64::INFINITY
+        } else {
+            de / dc
+        }
+    }
+}
+
+/// Each knob's gain in the study's primary measure, best first.
+pub fn gains(result: &StudyResult) -> Vec<Gain> {
+    let primary = result.study.primary;
+    let mut out: Vec<Gain> = result
+        .knobs()
+        .into_iter()
+        .filter_map(|k| {
+            let pts: Vec<(f64, f64)> = result
+                .points(&k, primary)
+                .into_iter()
+                .filter(|p| p.0.is_finite() && p.1.is_finite() && p.1 > 0.0)
+                .collect();
+            let cheapest = *pts.iter().min_by(|a, b| a.0.total_cmp(&b.0))?;
+            let best = *pts.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
+            (pts.len() >= 2).then_some(Gain {
+                knob: k,
+                cheapest,
+                best,
+            })
+        })
+        .collect();
+    out.sort_by(|a, b| b.decades_per_decade().total_cmp(&a.decades_per_decade()));
+    out
+}
+
+/// The Markdown report: per study, a table of every run (Pareto-front runs in the primary
+/// measure marked), then each knob's gain.
+pub fn markdown(results: &[StudyResult], heading: &str) -> String {
+    let mut out = format!("{heading}\n");
+    for r in results {
+        let measures = r.measures();
+        let front = r.front(r.study.primary);
+        let _ = writeln!(
+            out,
+            "\n### {} — {}\n\nRanked by `{}`; ★ marks the Pareto front (no run both cheaper and \
+             more accurate).\n",
+            r.study.name, r.study.about, r.study.primary
+        );
+        out.push_str("| knob | value |");
+        for m in &measures {
+            let _ = write!(out, " {m} |");
+        }
+        out.push_str(" wall s | wall s / sim s | steps | particles | front |\n|---|---|");
+        out.push_str(&"---|".repeat(measures.len() + 5));
+        out.push('\n');
+        for rec in &r.records {
+            let _ = write!(out, "| {} | {} |", rec.knob, rec.value);
+            match &rec.outcome {
+                Ok(m) => {
+                    for name in &measures {
+                        let _ = write!(out, " {} |", m.error(name).map_or(String::new(), sig3));
+                    }
+                    let on_front = m
+                        .error(r.study.primary)
+                        .is_some_and(|e| front.contains(&(m.wall_seconds, e)));
+                    let _ = writeln!(
+                        out,
+                        " {} | {} | {} | {} | {} |",
+                        sig3(m.wall_seconds),
+                        sig3(m.wall_per_sim_second()),
+                        m.steps,
+                        m.particles,
+                        if on_front { "★" } else { "" }
+                    );
+                }
+                Err(e) => {
+                    let _ = writeln!(
+                        out,
+                        " failed: {} |{}",
+                        e.replace('|', "/").replace('\n', " "),
+                        " |".repeat(measures.len() + 4)
+                    );
+                }
+            }
+        }
+        let gains = gains(r);
+        if !gains.is_empty() {
+            let _ = writeln!(
+                out,
+                "\n| knob | cheapest run: wall s, {p} | most accurate: wall s, {p} | error decades per decade of wall time |\n|---|---|---|---|",
+                p = r.study.primary
+            );
+            for g in &gains {
+                let d = g.decades_per_decade();
+                let _ = writeln!(
+                    out,
+                    "| {} | {}, {} | {}, {} | {} |",
+                    g.knob,
+                    sig3(g.cheapest.0),
+                    sig3(g.cheapest.1),
+                    sig3(g.best.0),
+                    sig3(g.best.1),
+                    if d.is_infinite() {
+                        "free (the cheapest run is the most accurate)".to_string()
+                    } else {
+                        sig3(d)
+                    }
+                );
+            }
+        }
+    }
+    out
+}
