@@ -43,8 +43,8 @@ enum Command {
 
 #[derive(clap::Args)]
 struct StudyArgs {
-    /// The study to run: hydrostatic, dam_break, cavity or drop (default: all of them).
-    study: Option<String>,
+    /// The studies to run: hydrostatic, dam_break, cavity, drop (default: all of them).
+    study: Vec<String>,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "recordings/study")]
     out: PathBuf,
@@ -245,7 +245,7 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
 
 fn study(args: &StudyArgs) -> anyhow::Result<()> {
     let opts = macsph::study::StudyOptions {
-        name: args.study.clone(),
+        names: args.study.clone(),
         out: args.out.clone(),
         quick: args.quick,
         references: args
@@ -256,7 +256,7 @@ fn study(args: &StudyArgs) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
     let results = macsph::study::run_and_write(&opts, &mut |r| match &r.outcome {
         Ok(m) => eprintln!(
-            "{} {}={}: {} in {:.1} s ({} steps, {} particles)",
+            "{} {}={}: {} in {:.1} s wall, {:.1} s cpu ({} steps, {} particles)",
             r.study,
             r.knob,
             r.value,
@@ -266,6 +266,7 @@ fn study(args: &StudyArgs) -> anyhow::Result<()> {
                 .collect::<Vec<_>>()
                 .join(", "),
             m.wall_seconds,
+            m.cpu_seconds,
             m.steps,
             m.particles
         ),

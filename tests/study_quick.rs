@@ -23,7 +23,7 @@ fn quick_study_writes_every_output_with_finite_numbers() {
             .position(|h| *h == name)
             .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
     };
-    let (wall, status_col) = (col("wall_s"), col("status"));
+    let (wall, cpu, status_col) = (col("wall_s"), col("cpu_s"), col("status"));
     let measures = [
         "pressure_l2",
         "pressure_max",
@@ -42,7 +42,7 @@ fn quick_study_writes_every_output_with_finite_numbers() {
         let f: Vec<&str> = line.split(',').collect();
         assert_eq!(f.len(), header.len(), "{line}");
         assert_eq!(f[status_col], "ok", "{line}");
-        for k in std::iter::once(wall).chain(measures) {
+        for k in [wall, cpu].into_iter().chain(measures) {
             if f[k].is_empty() {
                 continue; // a measure of another study
             }

@@ -47,6 +47,9 @@ pub struct Measured {
     pub errors: Vec<(&'static str, f64)>,
     /// Wall time spent stepping, seconds.
     pub wall_seconds: f64,
+    /// CPU time of the process (every thread) during the run, stepping and sampling, seconds:
+    /// on a shared machine a steadier cost than wall time. NaN where it cannot be read.
+    pub cpu_seconds: f64,
     /// Simulated time reached, seconds.
     pub sim_seconds: f64,
     pub steps: u64,
@@ -59,6 +62,7 @@ impl Measured {
         Self {
             errors: Vec::new(),
             wall_seconds: clock.wall.as_secs_f64(),
+            cpu_seconds: process_cpu_seconds() - clock.cpu_start,
             sim_seconds: world.time,
             steps: clock.steps,
             particles: world.len(),
@@ -76,11 +80,40 @@ impl Measured {
     }
 }
 
-/// Wall time and steps spent stepping.
-#[derive(Default)]
+/// User plus system CPU time of this process, all threads, seconds, from `/proc/self/stat`
+/// (Linux; clock ticks of 10 ms). NaN where it cannot be read.
+pub fn process_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name (which may hold spaces) start at field 3; utime and stime
+    // are fields 14 and 15.
+    let Some((_, rest)) = stat.rsplit_once(')') else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok());
+    match (tick(11), tick(12)) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
+}
+
+/// Wall time and steps spent stepping, and the process's CPU time when the run started.
 struct Clock {
     wall: Duration,
     steps: u64,
+    cpu_start: f64,
+}
+
+impl Default for Clock {
+    fn default() -> Self {
+        Self {
+            wall: Duration::ZERO,
+            steps: 0,
+            cpu_start: process_cpu_seconds(),
+        }
+    }
 }
 
 impl Clock {

@@ -316,8 +316,8 @@ fn settings_label(settings: &[Setting]) -> String {
 /// What `macsph study` does.
 #[derive(Clone, Debug)]
 pub struct StudyOptions {
-    /// The study to run (one of [`plan::NAMES`]); `None` runs them all.
-    pub name: Option<String>,
+    /// The studies to run (of [`plan::NAMES`]); empty runs them all.
+    pub names: Vec<String>,
     /// Output folder.
     pub out: PathBuf,
     /// The quick smoke-check sweep instead of the full one.
@@ -329,23 +329,27 @@ pub struct StudyOptions {
 const CHART_SIZE: (usize, usize) = (800, 520);
 
 /// Run the chosen studies and write their outputs to `opts.out`: `study.csv`, `study.md`,
-/// `<study>_<measure>.png` and `study.rrd`. The files are rewritten after each study, so a
+/// `<study>_<measure>.png` and `study.rrd` (`study_<name>[_<name>…].csv`, … when studies are
+/// named, so that they do not overwrite the full set). The files are rewritten after each study, so a
 /// failure later keeps what earlier studies found. `progress` hears of every run.
 pub fn run_and_write(
     opts: &StudyOptions,
     progress: &mut dyn FnMut(&RunRecord),
 ) -> anyhow::Result<Vec<report::StudyResult>> {
-    let studies: Vec<Study> = plan::studies(opts.quick)
-        .into_iter()
-        .filter(|s| opts.name.as_deref().is_none_or(|n| n == s.name))
-        .collect();
-    if studies.is_empty() {
+    if let Some(bad) = opts
+        .names
+        .iter()
+        .find(|n| !plan::NAMES.contains(&n.as_str()))
+    {
         anyhow::bail!(
-            "no study named {:?}; the studies are {}",
-            opts.name.as_deref().unwrap_or(""),
+            "no study named {bad:?}; the studies are {}",
             plan::NAMES.join(", ")
         );
     }
+    let studies: Vec<Study> = plan::studies(opts.quick)
+        .into_iter()
+        .filter(|s| opts.names.is_empty() || opts.names.iter().any(|n| n == s.name))
+        .collect();
     std::fs::create_dir_all(&opts.out).map_err(|e| {
         anyhow::anyhow!(
             "cannot create the output folder {}: {e}",
@@ -362,18 +366,28 @@ pub fn run_and_write(
 }
 
 fn write_outputs(opts: &StudyOptions, results: &[report::StudyResult]) -> anyhow::Result<()> {
+    let stem = if opts.names.is_empty() {
+        "study".to_string()
+    } else {
+        format!("study_{}", opts.names.join("_"))
+    };
     let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
         let path = opts.out.join(name);
         std::fs::write(&path, bytes)
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
     };
-    write("study.csv", report::csv(results).as_bytes())?;
+    write(&format!("{stem}.csv"), report::csv(results).as_bytes())?;
     let heading = format!(
-        "## Accuracy study{}\n\nWall time is the time spent stepping, on a shared machine: \
-         compare within a study, not across days.",
+        "## Accuracy study{}\n\nCost is the process's CPU time during a run (`cpu s`, all \
+         threads); `wall s` is the wall time spent stepping. On a shared machine wall time \
+         moves with the other load, CPU time much less: compare within a study, not across \
+         days.",
         if opts.quick { " (quick)" } else { "" }
     );
-    write("study.md", report::markdown(results, &heading).as_bytes())?;
+    write(
+        &format!("{stem}.md"),
+        report::markdown(results, &heading).as_bytes(),
+    )?;
     let mut figures = Vec::new();
     for r in results {
         let mut charts = Vec::new();
@@ -388,5 +402,5 @@ fn write_outputs(opts: &StudyOptions, results: &[report::StudyResult]) -> anyhow
             table: report::markdown(std::slice::from_ref(r), ""),
         });
     }
-    recording::write(&opts.out.join("study.rrd"), &figures)
+    recording::write(&opts.out.join(format!("{stem}.rrd")), &figures)
 }

@@ -158,9 +158,9 @@ pub fn studies(quick: bool) -> Vec<Study> {
                 ],
                 kind: Kind::Drop {
                     reference: list(&[Spacing(0.016), Mode(SolverMode::Sph)]),
-                    until: 0.4,
+                    until: 0.3,
                     gauge_every: 0.02,
-                    field_every: 0.1,
+                    field_every: 0.06,
                     field_n: 8,
                 },
                 primary: "gauge_rms_m",

@@ -197,7 +197,7 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let mults: &[f64] = if decades < 0.6 {
         &[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
     } else if decades < 1.2 {
-        &[1.0, 2.0, 5.0]
+        &[1.0, 2.0, 3.0, 5.0]
     } else if decades < 2.5 {
         &[1.0, 3.0]
     } else {

@@ -30,13 +30,13 @@ impl StudyResult {
         out
     }
 
-    /// `(wall seconds, error)` of the knob's successful runs, in sweep order.
+    /// `(CPU seconds, error)` of the knob's successful runs, in sweep order.
     pub fn points(&self, knob: &str, measure: &str) -> Vec<(f64, f64)> {
         self.records
             .iter()
             .filter(|r| r.knob == knob)
             .filter_map(|r| r.outcome.as_ref().ok())
-            .filter_map(|m| m.error(measure).map(|e| (m.wall_seconds, e)))
+            .filter_map(|m| m.error(measure).map(|e| (m.cpu_seconds, e)))
             .collect()
     }
 
@@ -50,7 +50,7 @@ impl StudyResult {
         pareto_front(&all)
     }
 
-    /// One chart per error measure: error against wall time, a line per knob.
+    /// One chart per error measure: error against CPU time, a line per knob.
     pub fn charts(&self) -> Vec<(&'static str, Chart)> {
         self.measures()
             .into_iter()
@@ -64,8 +64,8 @@ impl StudyResult {
                     })
                     .collect();
                 let chart = Chart {
-                    title: format!("{}: {m} against wall time", self.study.name),
-                    x_label: "wall time (s)".into(),
+                    title: format!("{}: {m} against cpu time", self.study.name),
+                    x_label: "cpu time (s)".into(),
                     y_label: m.into(),
                     lines,
                 };
@@ -121,7 +121,7 @@ pub fn csv(results: &[StudyResult]) -> String {
     for m in &measures {
         let _ = write!(out, ",{m}");
     }
-    out.push_str(",wall_s,wall_s_per_sim_s,steps,particles,status\n");
+    out.push_str(",wall_s,cpu_s,wall_s_per_sim_s,steps,particles,status\n");
     for r in results.iter().flat_map(|s| &s.records) {
         let _ = write!(out, "{},{},{}", r.study, r.knob, r.value);
         for n in &setting_names {
@@ -140,15 +140,16 @@ pub fn csv(results: &[StudyResult]) -> String {
                 }
                 let _ = writeln!(
                     out,
-                    ",{:.3},{:.3},{},{},ok",
+                    ",{:.3},{:.2},{:.3},{},{},ok",
                     m.wall_seconds,
+                    m.cpu_seconds,
                     m.wall_per_sim_second(),
                     m.steps,
                     m.particles
                 );
             }
             Err(e) => {
-                out.push_str(&",".repeat(measures.len() + 4));
+                out.push_str(&",".repeat(measures.len() + 5));
                 let _ = writeln!(out, ",\"failed: {}\"", e.replace('"', "'"));
             }
         }
@@ -160,13 +161,13 @@ pub fn csv(results: &[StudyResult]) -> String {
 #[derive(Clone, Debug)]
 pub struct Gain {
     pub knob: String,
-    /// `(wall seconds, error)` of the cheapest and of the most accurate run.
+    /// `(CPU seconds, error)` of the cheapest and of the most accurate run.
     pub cheapest: (f64, f64),
     pub best: (f64, f64),
 }
 
 impl Gain {
-    /// Decades of error removed per decade of wall time spent; infinite when the most accurate
+    /// Decades of error removed per decade of CPU time spent; infinite when the most accurate
     /// run is also the cheapest.
     pub fn decades_per_decade(&self) -> f64 {
         let de = (self.cheapest.1 / self.best.1).log10();
@@ -221,8 +222,8 @@ pub fn markdown(results: &[StudyResult], heading: &str) -> String {
         for m in &measures {
             let _ = write!(out, " {m} |");
         }
-        out.push_str(" wall s | wall s / sim s | steps | particles | front |\n|---|---|");
-        out.push_str(&"---|".repeat(measures.len() + 5));
+        out.push_str(" wall s | cpu s | wall s / sim s | steps | particles | front |\n|---|---|");
+        out.push_str(&"---|".repeat(measures.len() + 6));
         out.push('\n');
         for rec in &r.records {
             let _ = write!(out, "| {} | {} |", rec.knob, rec.value);
@@ -233,11 +234,12 @@ pub fn markdown(results: &[StudyResult], heading: &str) -> String {
                     }
                     let on_front = m
                         .error(r.study.primary)
-                        .is_some_and(|e| front.contains(&(m.wall_seconds, e)));
+                        .is_some_and(|e| front.contains(&(m.cpu_seconds, e)));
                     let _ = writeln!(
                         out,
-                        " {} | {} | {} | {} | {} |",
+                        " {} | {} | {} | {} | {} | {} |",
                         sig3(m.wall_seconds),
+                        sig3(m.cpu_seconds),
                         sig3(m.wall_per_sim_second()),
                         m.steps,
                         m.particles,
@@ -249,7 +251,7 @@ pub fn markdown(results: &[StudyResult], heading: &str) -> String {
                         out,
                         " failed: {} |{}",
                         e.replace('|', "/").replace('\n', " "),
-                        " |".repeat(measures.len() + 4)
+                        " |".repeat(measures.len() + 5)
                     );
                 }
             }
@@ -258,7 +260,7 @@ pub fn markdown(results: &[StudyResult], heading: &str) -> String {
         if !gains.is_empty() {
             let _ = writeln!(
                 out,
-                "\n| knob | cheapest run: wall s, {p} | most accurate: wall s, {p} | error decades per decade of wall time |\n|---|---|---|---|",
+                "\n| knob | cheapest run: cpu s, {p} | most accurate: cpu s, {p} | error decades per decade of cpu time |\n|---|---|---|---|",
                 p = r.study.primary
             );
             for g in &gains {
