@@ -53,6 +53,8 @@ pub enum Stage {
     Walls,
     /// Finite, inside, bounded.
     Checks,
+    /// The band follows the surface: columns drop or rise (mixed mode, `[mixed.follow]`).
+    Band,
     /// Re-classify particles by height (mixed mode, figure 3).
     Classify,
     /// Grid ← particles: SPH interpolation at the fixed nodes into the prescribed rows (eq. 9).
@@ -86,6 +88,7 @@ impl Stage {
             Stage::Integrate => "integrate",
             Stage::Walls => "walls",
             Stage::Checks => "checks",
+            Stage::Band => "band",
             Stage::Classify => "classify",
             Stage::Nodes => "nodes",
             Stage::MacStep => "mac_momentum_poisson",
@@ -331,12 +334,13 @@ impl World {
                 }
                 grid.set_prescribed_row(lay.row);
                 grid.set_velocity_interface(true);
+                let band = coupling::band::Band::new(lay);
                 let nodes = coupling::nodes::Nodes::new(
-                    &mut grid, lay.row, &layout, &boundary, &kernel, rho0,
+                    &mut grid, &band, &layout, &boundary, &kernel, rho0,
                 );
                 (
                     Some(MacState::new(grid, body)),
-                    Some(Coupling::new(lay, nodes)),
+                    Some(Coupling::new(band, nodes)),
                 )
             }
         };
@@ -419,6 +423,20 @@ impl World {
         }
         let mixed = self.mode == Mode::Mixed;
         let mut v = vec![solver(Stage::Reorder, 0)];
+        if let Some(f) = self.coupling.as_ref().and_then(|c| c.layout.follow) {
+            v.push(StageInfo {
+                stage: Stage::Band,
+                origin: format!(
+                    "mixed.follow (max_drop = {} m, lower_below = {}, raise_above = {}, hold = {} s): \
+                     the band follows the surface",
+                    self.coupling.as_ref().map_or(0.0, |c| c.layout.max_drop as f64 * c.layout.cell),
+                    f.lower_below,
+                    f.raise_above,
+                    f.hold
+                ),
+                bytes_per_particle: 0,
+            });
+        }
         if mixed {
             v.push(grid(
                 Stage::Classify,
@@ -685,7 +703,8 @@ impl World {
                 let p = &mut self.particles;
                 timed_force::apply(self.control.forces(), &mut p.a, &p.sets, &p.class);
             }
-            Stage::Classify
+            Stage::Band
+            | Stage::Classify
             | Stage::Nodes
             | Stage::MacStep
             | Stage::MixbFromGrid
@@ -734,6 +753,13 @@ impl World {
         let dt = self.dt;
         let p = &mut self.particles;
         match (stage, self.coupling.as_mut()) {
+            (Stage::Band, Some(c)) => {
+                if c.nodes.started() {
+                    let nodes = &c.nodes;
+                    c.band.update(dt, |i, k, j| nodes.fraction_at(i, k, j));
+                    c.nodes.follow(&c.band, &mut mac.grid);
+                }
+            }
             (Stage::Classify, Some(c)) => {
                 coupling::classes::classify(c, p, &mac.grid, &self.tait);
             }

@@ -31,7 +31,7 @@ pub(crate) fn grid_pressure(grid: &MacGrid, tait: &Tait, x: glam::Vec3) -> f32 {
 /// Re-classify every particle by its height; build this step's class lists and the neighbour
 /// grid's mask. Returns the number of particles that changed class.
 pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait) -> usize {
-    let layout = c.layout;
+    let band = &c.band;
     let n = p.len();
     c.in_sums.resize(n, true);
     let t = *tait;
@@ -43,7 +43,7 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
             .zip(p.lag.par_iter_mut())
             .with_min_len(4096)
             .map(|((((x, class), (pr, rho)), (drho, inc)), lag)| {
-                let new = layout.class_of(x.y);
+                let new = band.class_of(*x);
                 *inc = new.in_sph_sums();
                 let old = *class;
                 if new == old {

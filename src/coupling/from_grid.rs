@@ -40,7 +40,7 @@ pub fn sample_before(c: &mut Coupling, p: &Particles, grid: &MacGrid) {
 /// After the grid step: eq. 10 for MIXB, and the MAC part `u^{n+1}` of the MIXA blend with its
 /// weight `β` (at the particle's height at time `n`).
 pub fn mixb_and_mac_part(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32) {
-    let layout = c.layout;
+    let band = &c.band;
     let sampler = Sampler::new(grid);
     let n = c.mix.len();
     c.grid_after.resize(n, Vec3::ZERO);
@@ -56,7 +56,7 @@ pub fn mixb_and_mac_part(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt
                 let i = i as usize;
                 *after = sampler.velocity(x[i].as_dvec3()).as_vec3();
                 *beta = if class[i] == ParticleClass::MixA {
-                    layout.beta(x[i].y)
+                    band.beta(x[i])
                 } else {
                     0.0
                 };

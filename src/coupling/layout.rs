@@ -27,7 +27,7 @@ use glam::{DVec3, Vec3};
 
 use crate::observe::Layers;
 use crate::particles::ParticleClass;
-use crate::scene::{Mode, SceneSpec};
+use crate::scene::{FollowParams, Mode, SceneSpec};
 
 /// The layer heights and the mesh of a mixed run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,8 +44,12 @@ pub struct Layout {
     pub origin: DVec3,
     /// Interior cells of the mesh, `[nx, j + 1, nz]`.
     pub dims: [usize; 3],
-    /// The prescribed row `j` (1-based; row `j + 1` is prescribed too).
+    /// The prescribed row `j` (1-based; row `j + 1` is prescribed too) of a column at `l`.
     pub row: usize,
+    /// How the band follows the surface (`[mixed.follow]`), if it does.
+    pub follow: Option<FollowParams>,
+    /// How many whole cells a column's limit may drop below `l` (0 without `follow`).
+    pub max_drop: usize,
 }
 
 /// A scene whose mixed layout cannot be built: the field at fault and why.
@@ -233,6 +237,10 @@ impl Layout {
                 ),
             );
         }
+        let max_drop = match &mixed.follow {
+            None => 0,
+            Some(f) => follow_drop(f, limit, h, cell, floor, row)?,
+        };
         let nx = whole(c.size().x as f64 / cell).unwrap_or(1);
         let nz = whole(c.size().z as f64 / cell).unwrap_or(1);
         Ok(Layout {
@@ -243,6 +251,8 @@ impl Layout {
             origin: c.min.as_dvec3(),
             dims: [nx, row + 1, nz],
             row,
+            follow: mixed.follow,
+            max_drop,
         })
     }
 
@@ -288,6 +298,92 @@ impl Layout {
             ),
         }
     }
+}
+
+/// Checks `[mixed.follow]` against the layout and returns how many whole cells a column may
+/// drop.
+fn follow_drop(
+    f: &FollowParams,
+    limit: f32,
+    h: f32,
+    cell: f64,
+    floor: f32,
+    row: usize,
+) -> Result<usize, LayoutError> {
+    let field = |name: &str| format!("mixed.follow.{name}");
+    if !(f.lower_below.is_finite() && f.lower_below > 0.0 && f.lower_below < 1.0) {
+        return fail(
+            &field("lower_below"),
+            format!(
+                "must be a liquid fraction between 0 and 1 (exclusive), got {}",
+                f.lower_below
+            ),
+        );
+    }
+    if !(f.raise_above.is_finite() && f.raise_above > f.lower_below && f.raise_above <= 1.2) {
+        return fail(
+            &field("raise_above"),
+            format!(
+                "must lie above `lower_below` ({}) and at most 1.2, got {}: a column would \
+                 drop and rise again at once",
+                f.lower_below, f.raise_above
+            ),
+        );
+    }
+    if !(f.hold.is_finite() && (0.0..=1e3).contains(&f.hold)) {
+        return fail(
+            &field("hold"),
+            format!(
+                "must be a time in seconds between 0 and 1000, got {}",
+                f.hold
+            ),
+        );
+    }
+    // The lowest limit must leave the MIXA and MIXB bands above the floor, and the lowest node
+    // row at least one fluid row under it.
+    let room = ((limit - 4.0 * h - floor) as f64 / cell - 1e-6)
+        .floor()
+        .max(0.0) as usize;
+    let fit = room.min(row.saturating_sub(2));
+    let Some(max_drop) = f.max_drop else {
+        if fit == 0 {
+            return fail(
+                "mixed.follow",
+                format!(
+                    "no room under l = {limit} m for the band to drop one MAC cell ({cell} m): \
+                     raise the limit or remove `[mixed.follow]`"
+                ),
+            );
+        }
+        return Ok(fit);
+    };
+    if !(max_drop.is_finite() && max_drop > 0.0) {
+        return fail(
+            &field("max_drop"),
+            format!("must be a positive depth in metres, got {max_drop}"),
+        );
+    }
+    let cells = (max_drop as f64 / cell + 1e-6).floor() as usize;
+    if cells == 0 {
+        return fail(
+            &field("max_drop"),
+            format!(
+                "{max_drop} m is less than one MAC cell ({cell} m): the band follows the surface \
+                 in whole cells"
+            ),
+        );
+    }
+    if cells > fit {
+        return fail(
+            &field("max_drop"),
+            format!(
+                "{max_drop} m ({cells} cells) would take the lowest limit's bands or nodes to the \
+                 floor; at most {} m ({fit} cells) fits under l = {limit} m",
+                fit as f64 * cell
+            ),
+        );
+    }
+    Ok(cells)
 }
 
 /// Checks the mode-specific requirements of a scene: `mac` (closed, completely filled domain;

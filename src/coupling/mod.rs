@@ -22,7 +22,9 @@
 //!
 //! Choices where the paper is silent (documented where they are made):
 //! - the limit `l` is fixed for the whole run (absolute height or depth below the initial
-//!   surface); every particle keeps its mass, so mass and particle count are conserved exactly;
+//!   surface), unless the scene asks the band to follow the surface ([`band`]): then it drops
+//!   per column, in whole cells, where the surface comes near the nodes; every particle keeps its
+//!   mass, so mass and particle count are conserved exactly;
 //! - node interpolation (eq. 9) is Shepard-normalised, `A_q = Σ V_j A_j W_qj / Σ V_j W_qj`
 //!   with `V_j = m_j/ρ_j` over SPH-treated particles, exact for constant fields and robust when
 //!   a wave brings the surface near a node; a node with no neighbour takes rest and `p = 0`;
@@ -38,6 +40,7 @@
 
 mod layout;
 
+pub mod band;
 pub mod classes;
 pub mod from_grid;
 pub mod markers;
@@ -146,6 +149,8 @@ impl MacState {
 #[derive(Debug)]
 pub struct Coupling {
     pub layout: Layout,
+    /// The band's limit per column (flat at `l`, or following the surface).
+    pub band: band::Band,
     pub nodes: nodes::Nodes,
     /// Per particle: takes part in SPH sums (every class but MAC); the neighbour grid's mask.
     pub in_sums: Vec<bool>,
@@ -169,9 +174,10 @@ pub struct Coupling {
 }
 
 impl Coupling {
-    pub fn new(layout: Layout, nodes: nodes::Nodes) -> Self {
+    pub fn new(band: band::Band, nodes: nodes::Nodes) -> Self {
         Self {
-            layout,
+            layout: *band.layout(),
+            band,
             nodes,
             in_sums: Vec::new(),
             mix: Vec::new(),

@@ -1,41 +1,54 @@
-//! Grid ← particles (eq. 9): the fixed nodes of the shortened mesh's two prescribed rows take
+//! Grid ← particles (eq. 9): the fixed nodes of the shortened mesh's prescribed cells take
 //! `u, v, w, p` by SPH interpolation; the grid averages the velocities onto its staggered faces
-//! (the faces between its fluid and the prescribed rows are its interface condition) and sets the
-//! level of its pressure from theirs (see the module [`super`] on why not a Dirichlet value).
+//! (the faces between its fluid and the prescribed cells are its interface condition) and sets
+//! the level of its pressure from theirs (see the module [`super`] on why not a Dirichlet value).
 //! SPH carries `p`, the grid `p/ρ0`.
 //!
-//! The nodes are the centres of the lower prescribed row's cells. They never move: their
-//! neighbour cells in the SPH grid are found once, at construction; they take no part in the SPH
-//! sums. The upper prescribed row (there only so that the grid has given faces above the lower
-//! one) copies the velocity of the node below and its pressure less `g·h`: under a velocity
-//! interface none of its values reaches the fluid cells.
+//! The nodes are the centres of a column's prescribed cells from its node row up to the layout's
+//! row `j` (one row when the band is flat at `l`; down to `j − max_drop` when it follows the
+//! surface, [`super::band`]). They never move: every cell that can be a node is made one at
+//! construction, its neighbour cells in the SPH grid found once; a node is interpolated while
+//! its cell is prescribed. They take no part in the SPH sums. Row `j + 1` (there only so that
+//! the grid has given faces above row `j`) copies the velocity of the node below and its
+//! pressure less `g·h`: under a velocity interface none of its values reaches the fluid cells.
 
 use glam::{DVec3, IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
-use crate::mac::MacGrid;
+use super::band::Band;
+use crate::mac::{CellKind, MacGrid};
 use crate::particles::Particles;
 use crate::sph::boundary::Boundary;
 use crate::sph::grid::{CellLayout, NeighbourGrid};
 use crate::sph::kernel::Kernel;
 
-/// One node: a prescribed cell of the grid.
+/// One node: a cell of the grid that is prescribed while its column's node row is at or under it.
 #[derive(Clone, Copy, Debug)]
 pub struct Node {
-    /// The prescribed cell `(i, j, k)`.
+    /// The cell `(i, j, k)` (1-based, as the grid counts).
     pub cell: [usize; 3],
     /// Its centre, metres.
     pub x: Vec3,
     /// The SPH neighbour-grid cell holding it (its 27 cells around are the candidates).
     coords: IVec3,
+    /// An obstacle's cell: never prescribed, never interpolated.
+    solid: bool,
 }
 
 /// The nodes and their last values.
 #[derive(Clone, Debug)]
 pub struct Nodes {
-    /// The lower prescribed row's cells, interpolated.
+    /// Per column (`i + nx·k`, 0-based), rows `j − max_drop ..= j` bottom up.
     pub nodes: Vec<Node>,
-    /// Per node: the upper prescribed row's cell above it.
+    /// Rows per column (`max_drop + 1`).
+    per_column: usize,
+    /// The layout's row `j`.
+    row: usize,
+    /// Columns along x.
+    nx: usize,
+    /// Per node: its cell is prescribed now (the column's node row is at or under it).
+    pub active: Vec<bool>,
+    /// Per column: row `j + 1`'s cell, when it is prescribed (not an obstacle).
     above: Vec<Option<[usize; 3]>>,
     /// Per node: interpolated velocity (m/s) and kinematic pressure `p/ρ0` (m²/s²).
     pub values: Vec<(DVec3, f64)>,
@@ -49,38 +62,38 @@ pub struct Nodes {
 }
 
 impl Nodes {
-    /// The nodes of the prescribed row `row` of `grid`, located in the SPH cell layout, with the
-    /// walls' share of their liquid fraction.
+    /// Every cell of `grid` that `band` can make a node, located in the SPH cell layout, with the
+    /// walls' share of its liquid fraction; those of the band's present node rows active.
     pub fn new(
         grid: &mut MacGrid,
-        row: usize,
+        band: &Band,
         layout: &CellLayout,
         boundary: &Boundary,
         kernel: &Kernel,
         rho0: f32,
     ) -> Self {
-        let cells = grid.prescribed_cells();
-        let nodes: Vec<Node> = cells
-            .iter()
-            .copied()
-            .filter(|c| c[1] == row)
-            .map(|c| {
-                let x = grid.cell_center(c[0], c[1], c[2]).as_vec3();
-                Node {
-                    cell: c,
-                    x,
-                    coords: layout.coords(x),
+        let lay = band.layout();
+        let (nx, nz) = band.columns();
+        let per_column = lay.max_drop + 1;
+        let lowest = lay.row - lay.max_drop;
+        let mut nodes = Vec::with_capacity(nx * nz * per_column);
+        let mut above = Vec::with_capacity(nx * nz);
+        for k in 1..=nz {
+            for i in 1..=nx {
+                for j in lowest..=lay.row {
+                    let x = grid.cell_center(i, j, k).as_vec3();
+                    nodes.push(Node {
+                        cell: [i, j, k],
+                        x,
+                        coords: layout.coords(x),
+                        solid: grid.cell_kind(i, j, k) == CellKind::Solid,
+                    });
                 }
-            })
-            .collect();
-        let n = nodes.len();
-        let above = nodes
-            .iter()
-            .map(|nd| {
-                let up = [nd.cell[0], nd.cell[1] + 1, nd.cell[2]];
-                cells.contains(&up).then_some(up)
-            })
-            .collect();
+                let up = lay.row + 1;
+                above
+                    .push((grid.cell_kind(i, up, k) == CellKind::Prescribed).then_some([i, up, k]));
+            }
+        }
         let wall_fraction = nodes
             .iter()
             .map(|nd| {
@@ -98,14 +111,75 @@ impl Nodes {
                 f
             })
             .collect();
-        Self {
+        let n = nodes.len();
+        let mut me = Self {
             nodes,
+            per_column,
+            row: lay.row,
+            nx,
+            active: vec![false; n],
             above,
             values: vec![(DVec3::ZERO, 0.0); n],
-            fraction: vec![0.0; n],
+            fraction: vec![1.0; n],
             wall_fraction,
             started: false,
+        };
+        me.set_active(band);
+        me
+    }
+
+    /// The node of column `(i, k)` (0-based) at grid row `j`.
+    #[inline]
+    fn index(&self, i: usize, k: usize, j: usize) -> usize {
+        (i + self.nx * k) * self.per_column + (j + self.per_column - 1 - self.row)
+    }
+
+    /// The liquid fraction of the last update at column `(i, k)` (0-based), grid row `j`; 1 for
+    /// an obstacle's cell (never a reason to move the band).
+    pub fn fraction_at(&self, i: usize, k: usize, j: usize) -> f32 {
+        let q = self.index(i, k, j);
+        if self.nodes[q].solid {
+            1.0
+        } else {
+            self.fraction[q]
         }
+    }
+
+    /// Whether the nodes have been interpolated once.
+    pub fn started(&self) -> bool {
+        self.started
+    }
+
+    fn set_active(&mut self, band: &Band) {
+        let (nx, _) = band.columns();
+        for (q, nd) in self.nodes.iter().enumerate() {
+            let (i, k) = (nd.cell[0] - 1, nd.cell[2] - 1);
+            debug_assert_eq!(i + nx * k, q / self.per_column);
+            self.active[q] = !nd.solid && nd.cell[1] >= band.node_row(i, k);
+        }
+    }
+
+    /// After [`Band::update`] moved some columns: the nodes whose cells become prescribed start
+    /// from the grid's state there (velocity and kinematic pressure at the centre), so the
+    /// interface condition does not jump; then the grid's columns are re-flagged.
+    pub fn follow(&mut self, band: &Band, grid: &mut MacGrid) {
+        if band.changed.is_empty() {
+            return;
+        }
+        let (nx, _) = band.columns();
+        for &c in &band.changed {
+            let (i, k) = (c % nx, c / nx);
+            let from = band.node_row(i, k);
+            for j in from..=self.row {
+                let q = self.index(i, k, j);
+                if !self.active[q] && !self.nodes[q].solid {
+                    let x = self.nodes[q].x.as_dvec3();
+                    self.values[q] = (grid.velocity_at(x), grid.pressure_at(x));
+                }
+            }
+            grid.set_column_top(i + 1, k + 1, from);
+        }
+        self.set_active(band);
     }
 
     /// Eq. 9, Shepard-normalised: `A_q = Σ V_j A_j W_qj / Σ V_j W_qj` over the SPH-treated
@@ -133,9 +207,12 @@ impl Nodes {
         self.nodes
             .par_iter()
             .zip(self.values.par_iter_mut().zip(self.fraction.par_iter_mut()))
-            .zip(self.wall_fraction.par_iter())
+            .zip(self.wall_fraction.par_iter().zip(self.active.par_iter()))
             .with_min_len(16)
-            .for_each(|((node, (val, frac)), &wall)| {
+            .for_each(|((node, (val, frac)), (&wall, &active))| {
+                if !active {
+                    return;
+                }
                 let xq = Vec3A::from(node.x);
                 let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
                 sph_grid.runs_around(node.coords, |run| {
@@ -164,11 +241,16 @@ impl Nodes {
             });
         self.started = true;
         let step_up = body_accel.y * grid.cell_size();
-        for ((node, &(v, pk)), up) in self.nodes.iter().zip(&self.values).zip(&self.above) {
+        for (q, (node, &(v, pk))) in self.nodes.iter().zip(&self.values).enumerate() {
+            if !self.active[q] {
+                continue;
+            }
             let [i, j, kk] = node.cell;
             grid.set_prescribed_cell(i, j, kk, v, pk);
-            if let Some([i, j, kk]) = *up {
-                grid.set_prescribed_cell(i, j, kk, v, pk + step_up);
+            if j == self.row {
+                if let Some([i, j, kk]) = self.above[q / self.per_column] {
+                    grid.set_prescribed_cell(i, j, kk, v, pk + step_up);
+                }
             }
         }
     }

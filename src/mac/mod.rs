@@ -513,6 +513,34 @@ impl MacGrid {
         }
     }
 
+    /// Makes cell `(i, j, k)` the lowest prescribed cell of column `(i, k)` (1-based): the
+    /// column's cells below are fluid, those from `j` to the top of the mesh prescribed
+    /// (obstacles stay solid). The mixed model's band moves a column's top with this when it
+    /// follows the surface. New prescribed cells keep the values of their list entry if they
+    /// had one, else rest and `p = 0`: set them before the next step.
+    pub fn set_column_top(&mut self, i: usize, k: usize, j: usize) {
+        assert!(
+            (1..=self.n[0]).contains(&i)
+                && (1..=self.n[1]).contains(&j)
+                && (1..=self.n[2]).contains(&k),
+            "cell ({i}, {j}, {k}) is not an interior cell"
+        );
+        for jj in 1..=self.n[1] {
+            let n = self.index(i, jj, k);
+            let want = if self.obstacle[n] {
+                CellKind::Solid
+            } else if jj >= j {
+                CellKind::Prescribed
+            } else {
+                CellKind::Fluid
+            };
+            if self.kind[n] != want {
+                self.kind[n] = want;
+                self.topology_dirty = true;
+            }
+        }
+    }
+
     /// What the prescribed cells impose on the fluid cells beside them.
     ///
     /// `false` (the default): their pressure, as a Dirichlet value of the pressure equation; the

@@ -32,14 +32,21 @@ pub const BASE_COLUMNS: [&str; 13] = [
 /// projection (1/s). Mixed runs add `class_changes` (particles that changed class).
 pub const GRID_COLUMNS: [&str; 3] = ["poisson_iterations", "poisson_residual", "max_divergence"];
 
+/// Mixed runs whose band follows the surface (`[mixed.follow]`) add, after `class_changes`: the
+/// columns dropped below `l` and the deepest drop, metres.
+pub const BAND_COLUMNS: [&str; 2] = ["band_columns", "band_deepest_m"];
+
 /// Column names of a world's metrics (without `step` and `time`).
 pub fn column_names(world: &World) -> Arc<[String]> {
     let mut names: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
     if world.mac_stats().is_some() {
         names.extend(GRID_COLUMNS.iter().map(|s| s.to_string()));
     }
-    if world.coupling().is_some() {
+    if let Some(c) = world.coupling() {
         names.push("class_changes".to_string());
+        if c.layout.follow.is_some() {
+            names.extend(BAND_COLUMNS.iter().map(|s| s.to_string()));
+        }
     }
     names.extend(
         world
@@ -89,6 +96,12 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
     }
     if let Some(c) = world.coupling() {
         values.push(c.transitions as f64);
+        if c.layout.follow.is_some() {
+            values.extend([
+                c.band.dropped_columns() as f64,
+                c.band.deepest() as f64 * c.layout.cell,
+            ]);
+        }
     }
     values.extend(world.stage_ms().iter().copied());
     values.extend(world.gauge_heights().into_iter().map(|h| h as f64));

@@ -65,6 +65,60 @@ pub struct MixedParams {
     /// on the floor), metres.
     #[serde(default)]
     pub depth: Option<f32>,
+    /// `[mixed.follow]`: the SPH band follows the free surface down where it comes near the
+    /// grid (a crater, a deep trough). Without it the limit is `l` everywhere, all run long.
+    #[serde(default)]
+    pub follow: Option<FollowParams>,
+}
+
+/// How the SPH band follows the surface (`[mixed.follow]`). The limit is kept per column of MAC
+/// cells: where the liquid fraction at a column's nodes falls (the surface is coming down
+/// towards them), its limit, its bands and its grid's top drop one whole cell; where the
+/// liquid has covered the cell above the nodes again for `hold` seconds, they rise one cell.
+/// Neighbouring columns differ by at most one cell.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FollowParams {
+    /// How far a column's limit may drop below `l`, metres; whole MAC cells, rounded down.
+    /// Default: as far as the layout allows (the lowest limit's MIXA and MIXB bands above the
+    /// floor, a fluid row under the lowest nodes).
+    #[serde(default)]
+    pub max_drop: Option<f32>,
+    /// A column drops one cell when the liquid fraction at its nodes (`Σ V_j W`: 1 with the
+    /// node's whole kernel in liquid, about 0.5 with the surface at the node) falls below this.
+    /// Default 0.9.
+    #[serde(default = "FollowParams::default_lower_below")]
+    pub lower_below: f32,
+    /// A dropped column rises one cell when the fraction at the cell above its nodes has stayed
+    /// at or above this for `hold`. Default 0.98.
+    #[serde(default = "FollowParams::default_raise_above")]
+    pub raise_above: f32,
+    /// Seconds the covering must last before a column rises. Default 0.05.
+    #[serde(default = "FollowParams::default_hold")]
+    pub hold: f32,
+}
+
+impl FollowParams {
+    fn default_lower_below() -> f32 {
+        0.9
+    }
+    fn default_raise_above() -> f32 {
+        0.98
+    }
+    fn default_hold() -> f32 {
+        0.05
+    }
+}
+
+impl Default for FollowParams {
+    fn default() -> Self {
+        Self {
+            max_drop: None,
+            lower_below: Self::default_lower_below(),
+            raise_above: Self::default_raise_above(),
+            hold: Self::default_hold(),
+        }
+    }
 }
 
 /// A scripted force on one particle set (`[[force]]`): an acceleration of every particle of

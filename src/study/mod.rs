@@ -107,6 +107,7 @@ impl Setting {
                 spec.mixed = Some(crate::scene::MixedParams {
                     limit: None,
                     depth: Some(d),
+                    follow: spec.mixed.and_then(|m| m.follow),
                 })
             }
             Setting::Poisson(p) => spec.mac.poisson = p,

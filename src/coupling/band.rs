@@ -1,0 +1,343 @@
+//! The SPH band's lower edge, per column of MAC cells: fixed at `l` (the paper), or following
+//! the free surface down where it comes near the grid (`[mixed.follow]`).
+//!
+//! Why. With a fixed limit, a crater or a deep trough that reaches the nodes leaves the grid's
+//! top rows under air: the grid has no free surface and takes the interface's velocity from
+//! SPH nodes that are no longer in liquid, so the crater floor gets no rebound (on the drop at
+//! the paper's split the pure-SPH crater bottoms out at 0.155 m, at the limit, and the mixed
+//! crater went 0.07 m deeper). Following the surface keeps a layer of SPH liquid under every
+//! node, at the cost of the few columns that drop.
+//!
+//! How. Each column `(i, k)` of the mesh has a drop `m` in whole cells, `0 ≤ m ≤ max_drop`:
+//! its limit is `l − m·cell`, its node row `j − m` and every cell from there up is prescribed
+//! (the column's grid top drops with its limit, so the layout's rules hold in every column).
+//! At the top of a step, from the nodes' liquid fractions of the step before:
+//! - a column drops one cell when the fraction at its nodes is below `lower_below`;
+//! - a dropped column rises one cell when the fraction at the cell above its nodes has stayed at
+//!   or above `raise_above` for `hold` seconds;
+//! - then every column is lowered until it is at most one cell above any of its four
+//!   neighbours, so the grid's top is a staircase of single steps.
+//!
+//! A particle's limit is the lowest limit of the columns whose nodes it may be a neighbour of:
+//! those whose centre is within `2h` of it on both horizontal axes. So every particle within
+//! `2h` of a node is SPH-treated, in dropped columns and beside them, as the layout requires.
+
+use glam::Vec3;
+
+use super::layout::Layout;
+use crate::particles::ParticleClass;
+
+/// The per-column drops of the band and the state of their rules.
+#[derive(Clone, Debug)]
+pub struct Band {
+    layout: Layout,
+    /// Columns along x and z.
+    nx: usize,
+    nz: usize,
+    /// Per column (`i + nx·k`, 0-based): the drop in cells.
+    drop: Vec<u8>,
+    /// Per column: seconds the rising test has held.
+    held: Vec<f32>,
+    /// Scratch for the next drops.
+    next: Vec<u8>,
+    /// The deepest drop now (0: the band is flat at `l`).
+    deepest: u8,
+    /// Columns changed in the last update.
+    pub changed: Vec<usize>,
+    cell: f32,
+    inv_cell: f32,
+    origin_x: f32,
+    origin_z: f32,
+    /// The reach `2h` in cells.
+    reach: f32,
+}
+
+impl Band {
+    pub fn new(layout: Layout) -> Self {
+        let [nx, _, nz] = layout.dims;
+        let cell = layout.cell as f32;
+        Self {
+            layout,
+            nx,
+            nz,
+            drop: vec![0; nx * nz],
+            held: vec![0.0; nx * nz],
+            next: vec![0; nx * nz],
+            deepest: 0,
+            changed: Vec::new(),
+            cell,
+            inv_cell: 1.0 / cell,
+            origin_x: layout.origin.x as f32,
+            origin_z: layout.origin.z as f32,
+            reach: 2.0 * layout.h / cell,
+        }
+    }
+
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// Columns along x and z.
+    pub fn columns(&self) -> (usize, usize) {
+        (self.nx, self.nz)
+    }
+
+    /// The drop of column `(i, k)` (0-based), in cells.
+    pub fn drop_of(&self, i: usize, k: usize) -> usize {
+        self.drop[i + self.nx * k] as usize
+    }
+
+    /// The limit of column `(i, k)` (0-based), metres.
+    pub fn column_limit(&self, i: usize, k: usize) -> f32 {
+        self.layout.limit - self.drop_of(i, k) as f32 * self.cell
+    }
+
+    /// The node row (1-based grid row) of column `(i, k)` (0-based).
+    pub fn node_row(&self, i: usize, k: usize) -> usize {
+        self.layout.row - self.drop_of(i, k)
+    }
+
+    /// The deepest drop now, in cells.
+    pub fn deepest(&self) -> usize {
+        self.deepest as usize
+    }
+
+    /// Columns dropped below `l` now.
+    pub fn dropped_columns(&self) -> usize {
+        self.drop.iter().filter(|&&m| m > 0).count()
+    }
+
+    /// The SPH/MIXA limit for a particle at `x`, metres: the lowest limit of the columns whose
+    /// centre lies within `2h` of `x` on both horizontal axes.
+    #[inline(always)]
+    pub fn limit_at(&self, x: Vec3) -> f32 {
+        if self.deepest == 0 {
+            return self.layout.limit;
+        }
+        // Column-centre coordinates: column i's centre is at i.
+        let fx = (x.x - self.origin_x) * self.inv_cell - 0.5;
+        let fz = (x.z - self.origin_z) * self.inv_cell - 0.5;
+        let span = |f: f32, n: usize| {
+            let own = f.round().clamp(0.0, (n - 1) as f32);
+            let lo = (f - self.reach).ceil().clamp(0.0, own) as usize;
+            let hi = (f + self.reach).floor().clamp(own, (n - 1) as f32) as usize;
+            (lo, hi)
+        };
+        let (i0, i1) = span(fx, self.nx);
+        let (k0, k1) = span(fz, self.nz);
+        let mut m = 0u8;
+        for k in k0..=k1 {
+            let row = &self.drop[k * self.nx..(k + 1) * self.nx];
+            for &d in &row[i0..=i1] {
+                m = m.max(d);
+            }
+        }
+        self.layout.limit - m as f32 * self.cell
+    }
+
+    /// The class of a particle at `x`.
+    #[inline(always)]
+    pub fn class_of(&self, x: Vec3) -> ParticleClass {
+        let l = self.limit_at(x);
+        let h2 = 2.0 * self.layout.h;
+        if x.y >= l {
+            ParticleClass::Sph
+        } else if x.y >= l - h2 {
+            ParticleClass::MixA
+        } else if x.y >= l - 2.0 * h2 {
+            ParticleClass::MixB
+        } else {
+            ParticleClass::Mac
+        }
+    }
+
+    /// The MIXA blend weight `β = (l − y)/(2h)` at `x`, clamped to `[0, 1]` (eq. 11).
+    #[inline(always)]
+    pub fn beta(&self, x: Vec3) -> f32 {
+        ((self.limit_at(x) - x.y) / (2.0 * self.layout.h)).clamp(0.0, 1.0)
+    }
+
+    /// Applies the rules to the liquid fractions `fraction(i, k, row)` (0-based column, 1-based
+    /// grid row, a prescribed cell of the column) of the last node update, `dt` seconds after
+    /// the last call. The columns that changed are left in [`Band::changed`].
+    pub fn update(&mut self, dt: f32, fraction: impl Fn(usize, usize, usize) -> f32) {
+        self.changed.clear();
+        let Some(f) = self.layout.follow else {
+            return;
+        };
+        let max = self.layout.max_drop as u8;
+        let row = self.layout.row;
+        for k in 0..self.nz {
+            for i in 0..self.nx {
+                let c = i + self.nx * k;
+                let m = self.drop[c];
+                let j = row - m as usize;
+                let mut want = m;
+                if m < max && fraction(i, k, j) < f.lower_below {
+                    want = m + 1;
+                    self.held[c] = 0.0;
+                } else if m > 0 && fraction(i, k, j + 1) >= f.raise_above {
+                    self.held[c] += dt;
+                    if self.held[c] >= f.hold {
+                        want = m - 1;
+                        self.held[c] = 0.0;
+                    }
+                } else {
+                    self.held[c] = 0.0;
+                }
+                self.next[c] = want;
+            }
+        }
+        // No column more than one cell above a neighbour: lower until none is.
+        loop {
+            let mut moved = false;
+            for k in 0..self.nz {
+                for i in 0..self.nx {
+                    let c = i + self.nx * k;
+                    let mut need = self.next[c];
+                    let mut see = |n: usize| need = need.max(self.next[n].saturating_sub(1));
+                    if i > 0 {
+                        see(c - 1);
+                    }
+                    if i + 1 < self.nx {
+                        see(c + 1);
+                    }
+                    if k > 0 {
+                        see(c - self.nx);
+                    }
+                    if k + 1 < self.nz {
+                        see(c + self.nx);
+                    }
+                    if need != self.next[c] {
+                        self.next[c] = need;
+                        moved = true;
+                    }
+                }
+            }
+            if !moved {
+                break;
+            }
+        }
+        for c in 0..self.drop.len() {
+            if self.next[c] != self.drop[c] {
+                self.changed.push(c);
+                if self.next[c] > self.drop[c] {
+                    self.held[c] = 0.0;
+                }
+                self.drop[c] = self.next[c];
+            }
+        }
+        self.deepest = self.drop.iter().copied().max().unwrap_or(0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+    use crate::scene::FollowParams;
+
+    /// 6 × 6 columns of 0.025 m, h = 0.012 m (reach 2h = 0.96 cell), l = 0.15 m, row 7.
+    fn band(max_drop: usize) -> Band {
+        Band::new(Layout {
+            surface: 0.27,
+            limit: 0.15,
+            h: 0.012,
+            cell: 0.025,
+            origin: DVec3::ZERO,
+            dims: [6, 8, 6],
+            row: 7,
+            follow: Some(FollowParams {
+                hold: 0.01,
+                ..FollowParams::default()
+            }),
+            max_drop,
+        })
+    }
+
+    fn centre(i: usize, k: usize, y: f32) -> Vec3 {
+        Vec3::new((i as f32 + 0.5) * 0.025, y, (k as f32 + 0.5) * 0.025)
+    }
+
+    #[test]
+    fn an_exposed_column_drops_and_its_neighbours_follow_within_one_cell() {
+        let mut b = band(3);
+        // Column (2, 2)'s nodes are exposed whatever their row; the others are covered.
+        for _ in 0..3 {
+            b.update(1e-3, |i, k, _| if (i, k) == (2, 2) { 0.3 } else { 1.0 });
+        }
+        assert_eq!(b.drop_of(2, 2), 3);
+        for (i, k) in [(1, 2), (3, 2), (2, 1), (2, 3)] {
+            assert_eq!(b.drop_of(i, k), 2, "face neighbour ({i}, {k})");
+        }
+        assert_eq!(b.drop_of(1, 1), 1, "diagonal neighbour");
+        assert_eq!(b.drop_of(5, 5), 0);
+        for k in 0..6 {
+            for i in 0..5 {
+                assert!(b.drop_of(i, k).abs_diff(b.drop_of(i + 1, k)) <= 1);
+                assert!(b.drop_of(k, i).abs_diff(b.drop_of(k, i + 1)) <= 1);
+            }
+        }
+        assert_eq!(b.node_row(2, 2), 4);
+        assert!((b.column_limit(2, 2) - (0.15 - 0.075)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_particle_takes_the_lowest_limit_of_the_nodes_within_2h() {
+        let mut b = band(1);
+        b.update(1e-3, |i, k, _| if (i, k) == (2, 2) { 0.3 } else { 1.0 });
+        assert_eq!(b.drop_of(2, 2), 1);
+        assert_eq!(b.drop_of(3, 2), 0);
+        let low = 0.15 - 0.025;
+        // In the dropped column, and in its neighbour within 2h of its centre.
+        assert_eq!(b.limit_at(centre(2, 2, 0.1)), low);
+        let near = centre(2, 2, 0.1) + Vec3::new(0.9 * 0.024, 0.0, 0.0);
+        assert_eq!(b.limit_at(near), low);
+        // Beyond 2h of that centre, in the neighbour column: the flat limit.
+        let far = centre(2, 2, 0.1) + Vec3::new(1.1 * 0.024, 0.0, 0.0);
+        assert_eq!(b.limit_at(far), 0.15);
+        assert_eq!(
+            b.class_of(Vec3::new(near.x, low + 0.001, near.z)),
+            ParticleClass::Sph
+        );
+        assert_eq!(
+            b.class_of(Vec3::new(far.x, low + 0.001, far.z)),
+            ParticleClass::MixA
+        );
+        assert!((b.beta(Vec3::new(far.x, 0.15 - 0.012, far.z)) - 0.5).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_covered_column_rises_only_after_the_hold() {
+        let mut b = band(2);
+        b.update(1e-3, |_, _, _| 0.3);
+        b.update(1e-3, |_, _, _| 0.3);
+        assert_eq!(b.deepest(), 2);
+        // Covered again: 0.01 s of hold at 4 ms a step rises on the third update.
+        for n in 1..=2 {
+            b.update(4e-3, |_, _, _| 1.0);
+            assert_eq!(b.deepest(), 2, "update {n}");
+        }
+        b.update(4e-3, |_, _, _| 1.0);
+        assert_eq!(b.deepest(), 1);
+        assert_eq!(b.changed.len(), 36);
+        // Covered but not enough above the nodes: holds at the drop it has.
+        for _ in 0..10 {
+            b.update(4e-3, |_, _, j| if j == 7 { 0.95 } else { 1.0 });
+        }
+        assert_eq!(b.deepest(), 1);
+        assert!(b.changed.is_empty());
+    }
+
+    #[test]
+    fn a_flat_band_never_moves() {
+        let mut b = Band::new(Layout {
+            follow: None,
+            ..*band(0).layout()
+        });
+        b.update(1e-3, |_, _, _| 0.0);
+        assert_eq!(b.deepest(), 0);
+        assert_eq!(b.limit_at(centre(1, 1, 0.0)), 0.15);
+    }
+}
