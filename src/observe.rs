@@ -35,7 +35,7 @@ pub struct RunInfo {
 }
 
 /// Heights (metres, `y` up) of the mixed model's layer boundaries at one instant.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Layers {
     /// SPH/MIXA limit `l`.
     pub sph_mixa: f32,
@@ -45,6 +45,9 @@ pub struct Layers {
     pub mixb_mac: f32,
     /// The MAC mesh's extent.
     pub grid_bounds: Aabb,
+    /// Columns whose limit has dropped below `l` (the band following the surface): each
+    /// column's footprint, `[x_min, z_min, x_max, z_max]`, and its SPH/MIXA limit, metres.
+    pub dropped: Vec<([f32; 4], f32)>,
 }
 
 /// One output frame: a snapshot of every particle, owned so it can cross a thread.

@@ -427,7 +427,7 @@ impl World {
             v.push(StageInfo {
                 stage: Stage::Band,
                 origin: format!(
-                    "mixed.follow (max_drop = {} m, lower_below = {}, raise_above = {}, hold = {} s): \
+                    "mixed.follow (max_drop = {:.3} m, lower_below = {}, raise_above = {}, hold = {} s): \
                      the band follows the surface",
                     self.coupling.as_ref().map_or(0.0, |c| c.layout.max_drop as f64 * c.layout.cell),
                     f.lower_below,
@@ -1074,7 +1074,11 @@ impl World {
 
     /// Heights of the layer boundaries and the mesh's box (`mixed` mode).
     pub fn layers(&self) -> Option<Layers> {
-        self.coupling.as_ref().map(|c| c.layout.layers())
+        self.coupling.as_ref().map(|c| {
+            let mut l = c.layout.layers();
+            l.dropped = c.band.dropped();
+            l
+        })
     }
 
     /// The neighbour grid as of the last `Neighbours` stage.

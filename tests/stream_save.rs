@@ -152,6 +152,7 @@ fn saved_recording_holds_frames_classes_metrics_and_static_scene() {
         "fluid/velocity",
         "grid/interface",
         "grid/bounds",
+        "grid/band",
         "forces",
         "sets/cube",
     ] {
@@ -174,6 +175,9 @@ fn saved_recording_holds_frames_classes_metrics_and_static_scene() {
     assert!(cube.values().all(|&c| c == N.div_ceil(10)));
     let interface = s.entity("grid/interface").unwrap();
     assert_eq!(interface.rows[0].counts.get("Boxes3D:half_sizes"), Some(&3));
+    // One column of the band dropped below `l`: one box at its limit.
+    let band = s.entity("grid/band").unwrap();
+    assert_eq!(band.rows[0].counts.get("Boxes3D:half_sizes"), Some(&1));
 
     // Metrics: every row, on both timelines, and the class counts agree with the frames.
     for name in testing::METRIC_NAMES {

@@ -107,6 +107,26 @@ impl Band {
         self.drop.iter().filter(|&&m| m > 0).count()
     }
 
+    /// The columns dropped below `l`: footprint `[x_min, z_min, x_max, z_max]` and limit, metres.
+    pub fn dropped(&self) -> Vec<([f32; 4], f32)> {
+        let mut out = Vec::new();
+        for k in 0..self.nz {
+            for i in 0..self.nx {
+                if self.drop_of(i, k) > 0 {
+                    let (x0, z0) = (
+                        self.origin_x + i as f32 * self.cell,
+                        self.origin_z + k as f32 * self.cell,
+                    );
+                    out.push((
+                        [x0, z0, x0 + self.cell, z0 + self.cell],
+                        self.column_limit(i, k),
+                    ));
+                }
+            }
+        }
+        out
+    }
+
     /// The SPH/MIXA limit for a particle at `x`, metres: the lowest limit of the columns whose
     /// centre lies within `2h` of `x` on both horizontal axes.
     #[inline(always)]

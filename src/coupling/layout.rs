@@ -296,6 +296,7 @@ impl Layout {
                 self.origin.as_vec3(),
                 (self.origin + n * self.cell).as_vec3(),
             ),
+            dropped: Vec::new(),
         }
     }
 }

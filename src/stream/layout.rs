@@ -40,6 +40,9 @@ pub const FLUID: &str = "fluid";
 pub const VELOCITY: &str = "fluid/velocity";
 /// The three layer boundaries of the mixed model.
 pub const INTERFACE: &str = "grid/interface";
+/// The columns whose SPH/MIXA limit has dropped below `l` (the band following the surface):
+/// one thin box per column at its limit.
+pub const BAND: &str = "grid/band";
 /// The MAC mesh's extent.
 pub const GRID_BOUNDS: &str = "grid/bounds";
 /// The container walls.

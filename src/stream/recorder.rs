@@ -221,7 +221,7 @@ impl FrameMsg {
         } else {
             self.set_bits.clear();
         }
-        self.layers = f.layers;
+        self.layers.clone_from(&f.layers);
         self.forces.clone_from(&f.forces);
     }
 }
@@ -520,6 +520,8 @@ struct Recorder {
     pending_rows: Vec<MetricsRow>,
     speed_max: f32,
     layers_shown: bool,
+    /// Whether dropped band columns are on show (to clear them once the band is flat again).
+    band_shown: bool,
     forces_shown: bool,
     reported_drops: u64,
     last_drop_warning: Option<Instant>,
@@ -560,6 +562,7 @@ impl Recorder {
             pending_rows: Vec::new(),
             speed_max: 0.0,
             layers_shown: false,
+            band_shown: false,
             forces_shown: false,
             reported_drops: 0,
             last_drop_warning: None,
@@ -953,7 +956,7 @@ impl Recorder {
         if self.opts.arrows && have_vel {
             self.log_arrows(f, &speeds, vmax)?;
         }
-        self.log_layers(f.layers)?;
+        self.log_layers(f.layers.as_ref())?;
         if self.opts.show_sets && !self.set_paths.is_empty() && f.set_bits.len() == n {
             self.log_sets(f)?;
         }
@@ -990,14 +993,14 @@ impl Recorder {
         self.rec.log(layout::VELOCITY, &batches)
     }
 
-    fn log_layers(&mut self, layers: Option<Layers>) -> RecResult {
+    fn log_layers(&mut self, layers: Option<&Layers>) -> RecResult {
         let Some(l) = layers else {
             if self.layers_shown {
                 self.rec.log(layout::INTERFACE, &rerun::Clear::flat())?;
                 self.rec.log(layout::GRID_BOUNDS, &rerun::Clear::flat())?;
                 self.layers_shown = false;
             }
-            return Ok(());
+            return self.log_band(&[]);
         };
         let g = l.grid_bounds;
         let c = g.center();
@@ -1026,6 +1029,36 @@ impl Recorder {
                 .with_fill_mode(rerun::FillMode::MajorWireframe),
         )?;
         self.layers_shown = true;
+        self.log_band(&l.dropped)
+    }
+
+    /// The dropped columns of a band that follows the surface, or a clear once none is.
+    fn log_band(&mut self, dropped: &[([f32; 4], f32)]) -> RecResult {
+        if dropped.is_empty() {
+            if self.band_shown {
+                self.rec.log(layout::BAND, &rerun::Clear::flat())?;
+                self.band_shown = false;
+            }
+            return Ok(());
+        }
+        let thickness = (0.1 * self.info.particle_radius).max(1e-4);
+        let colour = layout::interface_colors()[0];
+        self.rec.log(
+            layout::BAND,
+            &rerun::Boxes3D::from_centers_and_half_sizes(
+                dropped
+                    .iter()
+                    .map(|(f, l)| [0.5 * (f[0] + f[2]), *l, 0.5 * (f[1] + f[3])]),
+                dropped
+                    .iter()
+                    .map(|(f, _)| [0.5 * (f[2] - f[0]), thickness, 0.5 * (f[3] - f[1])]),
+            )
+            .with_colors([rerun::Color::from_unmultiplied_rgba(
+                colour[0], colour[1], colour[2], 160,
+            )])
+            .with_fill_mode(rerun::FillMode::Solid),
+        )?;
+        self.band_shown = true;
         Ok(())
     }
 

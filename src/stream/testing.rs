@@ -91,6 +91,7 @@ pub fn frame(k: u64, n: usize) -> Frame {
             mixa_mixb: 0.46,
             mixb_mac: 0.42,
             grid_bounds: Aabb::new(Vec3::ZERO, Vec3::new(1.0, 0.5, 1.0)),
+            dropped: vec![([0.4, 0.4, 0.5, 0.5], 0.45)],
         }),
         forces: vec![("cube".into(), [0.5, 0.7, 0.5], [0.0, 2.0, 0.0])],
     }

@@ -1,0 +1,163 @@
+//! The SPH band following the surface (`[mixed.follow]`), on the drop at twice the bundled
+//! spacing (about 9 000 particles, the MAC cell 0.025 m).
+//!
+//! - While the crater forms and the band drops under it, the layout's rule holds at every step:
+//!   every particle within `2h` of an interpolated node is SPH-treated, and the grid's cells are
+//!   prescribed exactly from each column's node row up.
+//! - The symptom it was built for: with the band fixed at `l`, the crater's floor reaches the
+//!   grid's nodes and gets no rebound, and the centre gauge under the drop parts from the
+//!   pure-SPH run. Following the surface, it stays with it.
+
+mod common;
+
+use macsph::mac::CellKind;
+use macsph::scene::Scene;
+use macsph::world::World;
+
+/// `scenes/drop.toml` at spacing 0.02 m in `mode`, the band following the surface or not.
+fn coarse_drop(mode: &str, follow: bool) -> World {
+    let text = std::fs::read_to_string(common::repo("scenes/drop.toml")).unwrap();
+    let mut coarse = text
+        .replacen("spacing = 0.01\n", "spacing = 0.02\n", 1)
+        .replacen("mode = \"sph\"", &format!("mode = \"{mode}\""), 1)
+        .replacen("[mac]\n", "[mac]\ncell_size = 0.025\n", 1);
+    if !follow {
+        coarse = coarse.replacen("[mixed.follow]\n", "", 1);
+    }
+    assert!(coarse.contains("spacing = 0.02\n") && coarse.contains("cell_size = 0.025"));
+    assert_eq!(coarse.contains("[mixed.follow]"), follow);
+    let scene =
+        Scene::parse(&common::repo("scenes/drop.toml"), coarse).unwrap_or_else(|e| panic!("{e}"));
+    World::new(scene).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The first broken rule of the layout under a moving band, if any.
+fn layout_fault(world: &World) -> Option<String> {
+    let c = world.coupling().unwrap();
+    let grid = world.mac_grid().unwrap();
+    let (nx, nz) = c.band.columns();
+    let [_, ny, _] = grid.dims();
+    for k in 0..nz {
+        for i in 0..nx {
+            let from = c.band.node_row(i, k);
+            for j in 1..=ny {
+                let kind = grid.cell_kind(i + 1, j, k + 1);
+                let want = if j >= from {
+                    CellKind::Prescribed
+                } else {
+                    CellKind::Fluid
+                };
+                if kind != want {
+                    return Some(format!(
+                        "column ({i}, {k}) with node row {from}: cell row {j} is {kind:?}"
+                    ));
+                }
+            }
+        }
+    }
+    let p = &world.particles;
+    let support2 = world.kernel.support * world.kernel.support;
+    let active: Vec<_> = (c.nodes.nodes.iter().zip(&c.nodes.active))
+        .filter_map(|(n, &on)| on.then_some(n))
+        .collect();
+    for a in (0..p.len()).filter(|&a| !p.class[a].is_sph_treated()) {
+        for node in &active {
+            if (p.x[a] - node.x).length_squared() < support2 {
+                return Some(format!(
+                    "particle {} ({:?}) at {:?} is within 2h of the node at {:?}",
+                    p.id[a], p.class[a], p.x[a], node.x
+                ));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn nodes_see_only_sph_treated_particles_while_the_band_follows_the_crater() {
+    let mut world = coarse_drop("mixed", true);
+    let n0 = world.particles.len();
+    let m0 = world.total_mass();
+    let mut deepest = 0;
+    let mut columns = 0;
+    let mut checked = 0;
+    while world.time < 0.45 {
+        world.step().unwrap_or_else(|e| panic!("{e}"));
+        let band = &world.coupling().unwrap().band;
+        deepest = deepest.max(band.deepest());
+        columns = columns.max(band.dropped_columns());
+        if world.step % 5 == 0 || !band.changed.is_empty() {
+            if let Some(fault) = layout_fault(&world) {
+                panic!("step {} (t = {:.4} s): {fault}", world.step, world.time);
+            }
+            checked += 1;
+        }
+    }
+    println!(
+        "checked {checked} steps; deepest drop {deepest} cells; at most {columns} columns dropped"
+    );
+    assert!(deepest >= 1, "the band never dropped under the crater");
+    assert!(
+        columns < 400 / 2,
+        "{columns} of 400 columns dropped: the band should follow the crater, not the pool"
+    );
+    assert_eq!(world.particles.len(), n0);
+    assert_eq!(world.total_mass(), m0);
+}
+
+/// Largest `|a − b|` of the centre gauge (metres) between two runs stepped to the same times,
+/// sampled every 0.01 s over `[0.2, 0.44]` s: from the impact's crater to the start of its jet.
+fn centre_gauge(world: &mut World) -> Vec<f32> {
+    let centre = world
+        .gauges
+        .iter()
+        .position(|g| g.name == "centre")
+        .expect("the drop has a centre gauge");
+    let mut out = Vec::new();
+    let mut next = 0.2;
+    while world.time < 0.44 {
+        world.step().unwrap_or_else(|e| panic!("{e}"));
+        if world.time >= next {
+            out.push(world.gauge_heights()[centre]);
+            next += 0.01;
+        }
+    }
+    out
+}
+
+#[test]
+fn crater_floor_rebounds_when_the_band_follows_the_surface() {
+    let sph = centre_gauge(&mut coarse_drop("sph", true));
+    let fixed = centre_gauge(&mut coarse_drop("mixed", false));
+    let follow = centre_gauge(&mut coarse_drop("mixed", true));
+    let worst = |run: &[f32]| {
+        run.iter()
+            .zip(&sph)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max)
+    };
+    let (e_fixed, e_follow) = (worst(&fixed), worst(&follow));
+    let depth = sph.iter().copied().fold(f32::INFINITY, f32::min);
+    println!(
+        "crater floor (sph) {depth:.4} m; centre gauge against sph: fixed band {:.1} mm, \
+         following band {:.1} mm",
+        e_fixed * 1e3,
+        e_follow * 1e3
+    );
+    // The pure-SPH crater is deeper than the fixed band's nodes can follow.
+    let c = coarse_drop("mixed", false);
+    let lay = c.coupling().unwrap().layout;
+    assert!(depth < lay.node_height() as f32 + 2.0 * lay.h);
+    // Following, the gauge stays within 5 % of the pool's depth (0.27 m) of the SPH run's.
+    assert!(
+        e_follow < 0.05 * 0.27,
+        "following band: the centre gauge parts from sph by {:.1} mm",
+        e_follow * 1e3
+    );
+    assert!(
+        e_follow < 0.5 * e_fixed,
+        "following the surface should at least halve the fixed band's {:.1} mm (got {:.1} mm)",
+        e_fixed * 1e3,
+        e_follow * 1e3
+    );
+}
