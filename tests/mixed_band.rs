@@ -7,6 +7,7 @@
 //! - The symptom it was built for: with the band fixed at `l`, the crater's floor reaches the
 //!   grid's nodes and gets no rebound, and the centre gauge under the drop parts from the
 //!   pure-SPH run. Following the surface, it stays with it.
+//! - Two runs of a following band are bitwise equal: its rules compare sums with thresholds.
 
 mod common;
 
@@ -160,4 +161,31 @@ fn crater_floor_rebounds_when_the_band_follows_the_surface() {
         e_fixed * 1e3,
         e_follow * 1e3
     );
+}
+
+#[test]
+fn a_following_band_repeats_bit_for_bit() {
+    // The band's rules compare liquid fractions with thresholds: a run that summed in another
+    // order could drop a column one step earlier and part from the first for good.
+    let run = || {
+        let mut w = coarse_drop("mixed", true);
+        while w.time < 0.26 {
+            w.step().unwrap_or_else(|e| panic!("{e}"));
+        }
+        w
+    };
+    let (a, b) = (run(), run());
+    let band = |w: &World| w.coupling().unwrap().band.dropped();
+    assert!(!band(&a).is_empty(), "the band has dropped by 0.26 s");
+    assert_eq!(band(&a), band(&b));
+    assert_eq!(a.step, b.step);
+    for i in 0..a.particles.len() {
+        assert_eq!(a.particles.id[i], b.particles.id[i]);
+        assert_eq!(
+            a.particles.x[i].to_array().map(f32::to_bits),
+            b.particles.x[i].to_array().map(f32::to_bits),
+            "particle {}",
+            a.particles.id[i]
+        );
+    }
 }
