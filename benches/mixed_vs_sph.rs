@@ -4,7 +4,9 @@
 //! second and per step, per-stage times, and how close the surface gauges stay.
 //!
 //! `cargo bench --bench mixed_vs_sph -- [scene.toml] [seconds]` (default `drop.toml`, 0.5 s);
-//! with `MIXED_VS_SPH_SERIES=1` it also prints the gauge series, one row per sample.
+//! with `MIXED_VS_SPH_SERIES=1` it also prints the gauge series, one row per sample; with
+//! `--fixed-band` the mixed run keeps its limit at `l` where the scene's band would follow the
+//! surface (`[mixed.follow]`).
 
 use std::path::Path;
 use std::time::Instant;
@@ -36,12 +38,22 @@ struct Side {
     field: Vec<Gauge>,
     fields: Vec<Vec<f32>>,
     next_sample: f64,
+    /// SPH-treated particles (SPH + MIXA) summed over steps, and the most in one step.
+    treated: f64,
+    treated_max: usize,
+    /// The most columns the band had dropped below `l` in one step.
+    dropped_max: usize,
 }
 
 impl Side {
-    fn new(path: &Path, mode: Mode) -> Side {
+    fn new(path: &Path, mode: Mode, fixed_band: bool) -> Side {
         let mut scene = Scene::load(path).unwrap_or_else(|e| panic!("{e}"));
         scene.spec.mode = mode;
+        if fixed_band {
+            if let Some(m) = scene.spec.mixed.as_mut() {
+                m.follow = None;
+            }
+        }
         scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
         let world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
         let n = world.stages().len();
@@ -70,6 +82,9 @@ impl Side {
             field,
             fields,
             next_sample: SAMPLE,
+            treated: 0.0,
+            treated_max: 0,
+            dropped_max: 0,
         }
     }
 
@@ -82,6 +97,12 @@ impl Side {
             self.world.step().unwrap_or_else(|e| panic!("{e}"));
             self.wall += t0.elapsed().as_secs_f64();
             self.steps += 1;
+            let counts = self.world.class_counts();
+            self.treated += (counts[0] + counts[1]) as f64;
+            self.treated_max = self.treated_max.max(counts[0] + counts[1]);
+            if let Some(c) = self.world.coupling() {
+                self.dropped_max = self.dropped_max.max(c.band.dropped_columns());
+            }
             for (acc, ms) in self.stage_ms.iter_mut().zip(self.world.stage_ms()) {
                 *acc += ms;
             }
@@ -114,8 +135,15 @@ fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")
         .join(&scene);
-    let mut sph = Side::new(&path, Mode::Sph);
-    let mut mixed = Side::new(&path, Mode::Mixed);
+    // `--fixed-band`: the mixed run keeps its limit at `l` even if the scene asks the band to
+    // follow the surface.
+    let fixed_band = std::env::args().any(|a| a == "--fixed-band");
+    let mut sph = Side::new(&path, Mode::Sph, fixed_band);
+    let mut mixed = Side::new(&path, Mode::Mixed, fixed_band);
+    let follows = mixed
+        .world
+        .coupling()
+        .is_some_and(|c| c.layout.follow.is_some());
     let counts = mixed.world.class_counts();
     println!(
         "{scene}: {} particles; mixed classes at start: {} SPH, {} MIXA, {} MIXB, {} MAC ({} SPH-treated); until t = {until} s",
@@ -146,6 +174,21 @@ fn main() {
             s.wall / s.world.time
         );
     }
+    println!(
+        "mixed: band {}; SPH-treated particles per step {:.0} on average, {} at most{}",
+        if follows {
+            "follows the surface"
+        } else {
+            "fixed at l"
+        },
+        mixed.treated / mixed.steps.max(1) as f64,
+        mixed.treated_max,
+        if follows {
+            format!("; at most {} columns dropped", mixed.dropped_max)
+        } else {
+            String::new()
+        }
+    );
     println!(
         "speed-up per simulated second: {:.3}×; per step: {:.3}×",
         (sph.wall / sph.world.time) / (mixed.wall / mixed.world.time),
