@@ -21,11 +21,17 @@
 //! A particle's limit is the lowest limit of the columns whose nodes it may be a neighbour of:
 //! those whose centre is within `2h` of it on both horizontal axes. So every particle within
 //! `2h` of a node is SPH-treated, in dropped columns and beside them, as the layout requires.
+//! The lookup is a lattice of [`SUB`] × [`SUB`] squares per column, each holding the deepest drop
+//! within reach of any point in it (so the reach is widened by at most `cell/SUB`), rebuilt when
+//! a column moves: one load per particle.
 
 use glam::Vec3;
 
 use super::layout::Layout;
 use crate::particles::ParticleClass;
+
+/// Squares of the reach lattice per column and axis.
+pub const SUB: usize = 8;
 
 /// The per-column drops of the band and the state of their rules.
 #[derive(Clone, Debug)]
@@ -50,6 +56,8 @@ pub struct Band {
     origin_z: f32,
     /// The reach `2h` in cells.
     reach: f32,
+    /// Per square of the reach lattice (`a + SUB·nx·b`): the deepest drop within reach.
+    reach_drop: Vec<u8>,
 }
 
 impl Band {
@@ -70,6 +78,38 @@ impl Band {
             origin_x: layout.origin.x as f32,
             origin_z: layout.origin.z as f32,
             reach: 2.0 * layout.h / cell,
+            reach_drop: vec![0; SUB * SUB * nx * nz],
+        }
+    }
+
+    /// The columns `lo..=hi` within reach of some point of square `a` (of `SUB·n` along an axis).
+    fn reach_span(&self, a: usize, n: usize) -> (usize, usize) {
+        // Column-centre coordinates: column i's centre is at i.
+        let f0 = a as f32 / SUB as f32 - 0.5;
+        let f1 = (a + 1) as f32 / SUB as f32 - 0.5;
+        let lo = (f0 - self.reach).ceil().max(0.0) as usize;
+        let hi = ((f1 + self.reach).floor().max(0.0) as usize).min(n - 1);
+        (lo.min(hi), hi)
+    }
+
+    /// Rebuilds the reach lattice from the drops: along x, then along z.
+    fn rebuild_reach(&mut self) {
+        let (nx, nz) = (self.nx, self.nz);
+        let (ax, az) = (SUB * nx, SUB * nz);
+        let mut along_x = vec![0u8; ax * nz];
+        for a in 0..ax {
+            let (lo, hi) = self.reach_span(a, nx);
+            for k in 0..nz {
+                let row = &self.drop[k * nx..(k + 1) * nx];
+                along_x[a + ax * k] = row[lo..=hi].iter().copied().max().unwrap_or(0);
+            }
+        }
+        for b in 0..az {
+            let (lo, hi) = self.reach_span(b, nz);
+            for a in 0..ax {
+                self.reach_drop[a + ax * b] =
+                    (lo..=hi).map(|k| along_x[a + ax * k]).max().unwrap_or(0);
+            }
         }
     }
 
@@ -134,24 +174,12 @@ impl Band {
         if self.deepest == 0 {
             return self.layout.limit;
         }
-        // Column-centre coordinates: column i's centre is at i.
-        let fx = (x.x - self.origin_x) * self.inv_cell - 0.5;
-        let fz = (x.z - self.origin_z) * self.inv_cell - 0.5;
-        let span = |f: f32, n: usize| {
-            let own = f.round().clamp(0.0, (n - 1) as f32);
-            let lo = (f - self.reach).ceil().clamp(0.0, own) as usize;
-            let hi = (f + self.reach).floor().clamp(own, (n - 1) as f32) as usize;
-            (lo, hi)
+        let square = |u: f32, n: usize| {
+            ((u * self.inv_cell * SUB as f32).max(0.0) as usize).min(SUB * n - 1)
         };
-        let (i0, i1) = span(fx, self.nx);
-        let (k0, k1) = span(fz, self.nz);
-        let mut m = 0u8;
-        for k in k0..=k1 {
-            let row = &self.drop[k * self.nx..(k + 1) * self.nx];
-            for &d in &row[i0..=i1] {
-                m = m.max(d);
-            }
-        }
+        let a = square(x.x - self.origin_x, self.nx);
+        let b = square(x.z - self.origin_z, self.nz);
+        let m = self.reach_drop[a + SUB * self.nx * b];
         self.layout.limit - m as f32 * self.cell
     }
 
@@ -248,6 +276,9 @@ impl Band {
             }
         }
         self.deepest = self.drop.iter().copied().max().unwrap_or(0);
+        if !self.changed.is_empty() {
+            self.rebuild_reach();
+        }
     }
 }
 
@@ -326,6 +357,52 @@ mod tests {
             ParticleClass::MixA
         );
         assert!((b.beta(Vec3::new(far.x, 0.15 - 0.012, far.z)) - 0.5).abs() < 1e-5);
+    }
+
+    /// The deepest drop among the columns whose centre is within `r` cells of `x` on both axes.
+    fn exact_drop(b: &Band, x: Vec3, r: f32) -> usize {
+        let (fx, fz) = (x.x / 0.025 - 0.5, x.z / 0.025 - 0.5);
+        let mut m = 0;
+        for k in 0..6 {
+            for i in 0..6 {
+                if (fx - i as f32).abs() <= r && (fz - k as f32).abs() <= r {
+                    m = m.max(b.drop_of(i, k));
+                }
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn the_reach_lattice_is_the_exact_reach_widened_by_at_most_a_square() {
+        let mut b = band(3);
+        for _ in 0..3 {
+            b.update(1e-3, |i, k, _| {
+                if (i, k) == (1, 4) || (i, k) == (4, 1) {
+                    0.3
+                } else {
+                    1.0
+                }
+            });
+        }
+        assert_eq!(b.deepest(), 3);
+        let r = 0.024 / 0.025;
+        let n = 300;
+        for kz in 0..n {
+            for kx in 0..n {
+                let x = Vec3::new(
+                    (kx as f32 + 0.5) / n as f32 * 0.15,
+                    0.0,
+                    (kz as f32 + 0.5) / n as f32 * 0.15,
+                );
+                let got = ((0.15 - b.limit_at(x)) / 0.025).round() as usize;
+                assert!(got >= exact_drop(&b, x, r), "{x:?}: too shallow");
+                assert!(
+                    got <= exact_drop(&b, x, r + 1.0 / SUB as f32),
+                    "{x:?}: too deep"
+                );
+            }
+        }
     }
 
     #[test]
