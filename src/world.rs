@@ -423,19 +423,26 @@ impl World {
         }
         let mixed = self.mode == Mode::Mixed;
         let mut v = vec![solver(Stage::Reorder, 0)];
-        if let Some(f) = self.coupling.as_ref().and_then(|c| c.layout.follow) {
-            v.push(StageInfo {
-                stage: Stage::Band,
-                origin: format!(
-                    "mixed.follow (max_drop = {:.3} m, lower_below = {}, raise_above = {}, hold = {} s): \
-                     the band follows the surface",
-                    self.coupling.as_ref().map_or(0.0, |c| c.layout.max_drop as f64 * c.layout.cell),
-                    f.lower_below,
-                    f.raise_above,
-                    f.hold
-                ),
-                bytes_per_particle: 0,
-            });
+        if let Some(c) = self.coupling.as_ref() {
+            if let Some(f) = c.layout.follow {
+                let what = if c.layout.max_drop == 0 {
+                    "no room under l for a drop of one MAC cell: the band stays at l"
+                } else {
+                    "the band follows the surface"
+                };
+                v.push(StageInfo {
+                    stage: Stage::Band,
+                    origin: format!(
+                        "mixed.follow (max_drop = {:.3} m, lower_below = {}, raise_above = {}, \
+                         hold = {} s): {what}",
+                        c.layout.max_drop as f64 * c.layout.cell,
+                        f.lower_below,
+                        f.raise_above,
+                        f.hold
+                    ),
+                    bytes_per_particle: 0,
+                });
+            }
         }
         if mixed {
             v.push(grid(

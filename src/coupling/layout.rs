@@ -346,16 +346,9 @@ fn follow_drop(
         .floor()
         .max(0.0) as usize;
     let fit = room.min(row.saturating_sub(2));
+    // Without `max_drop`, as far as fits: at a coarse resolution that may be nothing, and the
+    // band stays at `l` (`macsph check` says so).
     let Some(max_drop) = f.max_drop else {
-        if fit == 0 {
-            return fail(
-                "mixed.follow",
-                format!(
-                    "no room under l = {limit} m for the band to drop one MAC cell ({cell} m): \
-                     raise the limit or remove `[mixed.follow]`"
-                ),
-            );
-        }
         return Ok(fit);
     };
     if !(max_drop.is_finite() && max_drop > 0.0) {
