@@ -4,9 +4,10 @@
 //! second and per step, per-stage times, and how close the surface gauges stay.
 //!
 //! `cargo bench --bench mixed_vs_sph -- [scene.toml] [seconds]` (default `drop.toml`, 0.5 s);
-//! with `MIXED_VS_SPH_SERIES=1` it also prints the gauge series, one row per sample; with
-//! `--fixed-band` the mixed run keeps its limit at `l` where the scene's band would follow the
-//! surface (`[mixed.follow]`).
+//! with `MIXED_VS_SPH_SERIES=1` it also prints the gauge series, one row per sample. Where the
+//! scene's band follows the surface (`[mixed.follow]`), a third run, `fixed`, holds the band at
+//! `l` (the paper's model), so both mixed runs are measured against sph under the same load;
+//! `--follow-only` leaves it out.
 
 use std::path::Path;
 use std::time::Instant;
@@ -135,66 +136,73 @@ fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")
         .join(&scene);
-    // `--fixed-band`: the mixed run keeps its limit at `l` even if the scene asks the band to
-    // follow the surface.
-    let fixed_band = std::env::args().any(|a| a == "--fixed-band");
-    let mut sph = Side::new(&path, Mode::Sph, fixed_band);
-    let mut mixed = Side::new(&path, Mode::Mixed, fixed_band);
-    let follows = mixed
+    // Where the scene's band follows the surface, the mixed run with the band held at `l` runs
+    // beside it (unless `--follow-only`), so both are measured against sph under the same load.
+    let follow_only = std::env::args().any(|a| a == "--follow-only");
+    let mut sides = vec![
+        ("sph", Side::new(&path, Mode::Sph, false)),
+        ("mixed", Side::new(&path, Mode::Mixed, false)),
+    ];
+    let follows = sides[1]
+        .1
         .world
         .coupling()
         .is_some_and(|c| c.layout.follow.is_some());
-    let counts = mixed.world.class_counts();
+    if follows {
+        sides[1].0 = "follow";
+        if !follow_only {
+            sides.push(("fixed", Side::new(&path, Mode::Mixed, true)));
+        }
+    }
+    let counts = sides[1].1.world.class_counts();
     println!(
         "{scene}: {} particles; mixed classes at start: {} SPH, {} MIXA, {} MIXB, {} MAC ({} SPH-treated); until t = {until} s",
-        sph.world.len(),
+        sides[0].1.world.len(),
         counts[0],
         counts[1],
         counts[2],
         counts[3],
         counts[0] + counts[1]
     );
-    while sph.world.time < until || mixed.world.time < until {
-        if sph.world.time <= mixed.world.time && sph.world.time < until {
-            sph.turn(until);
-        } else {
-            mixed.turn(until);
+    loop {
+        let next = sides
+            .iter_mut()
+            .filter(|(_, s)| s.world.time < until)
+            .min_by(|a, b| a.1.world.time.total_cmp(&b.1.world.time));
+        match next {
+            Some((_, s)) => s.turn(until),
+            None => break,
         }
     }
     println!(
-        "{:<6} {:>8} {:>10} {:>12} {:>14}",
-        "mode", "steps", "wall s", "ms/step", "wall s/sim s"
+        "{:<6} {:>8} {:>10} {:>12} {:>14} {:>12} {:>10}",
+        "mode", "steps", "wall s", "ms/step", "wall s/sim s", "treated avg", "max"
     );
-    for (name, s) in [("sph", &sph), ("mixed", &mixed)] {
+    for (name, s) in &sides {
         println!(
-            "{name:<6} {:>8} {:>10.2} {:>12.2} {:>14.2}",
+            "{name:<6} {:>8} {:>10.2} {:>12.2} {:>14.2} {:>12.0} {:>10}",
             s.steps,
             s.wall,
             s.wall * 1e3 / s.steps as f64,
-            s.wall / s.world.time
+            s.wall / s.world.time,
+            s.treated / s.steps.max(1) as f64,
+            s.treated_max
         );
     }
-    println!(
-        "mixed: band {}; SPH-treated particles per step {:.0} on average, {} at most{}",
-        if follows {
-            "follows the surface"
-        } else {
-            "fixed at l"
-        },
-        mixed.treated / mixed.steps.max(1) as f64,
-        mixed.treated_max,
-        if follows {
-            format!("; at most {} columns dropped", mixed.dropped_max)
-        } else {
-            String::new()
-        }
-    );
-    println!(
-        "speed-up per simulated second: {:.3}×; per step: {:.3}×",
-        (sph.wall / sph.world.time) / (mixed.wall / mixed.world.time),
-        (sph.wall / sph.steps as f64) / (mixed.wall / mixed.steps as f64)
-    );
-    for (name, s) in [("sph", &sph), ("mixed", &mixed)] {
+    let sph = &sides[0].1;
+    for (name, s) in &sides[1..] {
+        println!(
+            "{name}: speed-up per simulated second: {:.3}×; per step: {:.3}×{}",
+            (sph.wall / sph.world.time) / (s.wall / s.world.time),
+            (sph.wall / sph.steps as f64) / (s.wall / s.steps as f64),
+            if *name == "follow" {
+                format!("; at most {} columns dropped", s.dropped_max)
+            } else {
+                String::new()
+            }
+        );
+    }
+    for (name, s) in &sides {
         println!("{name} stages (mean ms/step):");
         for (info, ms) in s.world.stages().iter().zip(&s.stage_ms) {
             println!("    {:<22} {:>8.3}", info.stage.name(), ms / s.steps as f64);
@@ -210,67 +218,70 @@ fn main() {
             );
         }
     }
-    let n = sph.gauges.len().min(mixed.gauges.len());
+    let n = sides.iter().map(|(_, s)| s.gauges.len()).min().unwrap_or(0);
+    let names: Vec<&str> = sph.world.gauges.iter().map(|g| g.name.as_str()).collect();
     if std::env::var("MIXED_VS_SPH_SERIES").is_ok() {
-        let names: Vec<&str> = sph.world.gauges.iter().map(|g| g.name.as_str()).collect();
-        println!(
-            "t, {}",
-            names
-                .iter()
-                .map(|n| format!("{n}_sph, {n}_mixed"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+        let mut head = Vec::new();
+        for g in &names {
+            for (name, _) in &sides {
+                head.push(format!("{g}_{name}"));
+            }
+        }
+        println!("t, {}", head.join(", "));
         for i in 0..n {
-            let cols: Vec<String> = (0..names.len())
-                .map(|k| format!("{:.4}, {:.4}", sph.gauges[i][k], mixed.gauges[i][k]))
-                .collect();
+            let mut cols = Vec::new();
+            for k in 0..names.len() {
+                for (_, s) in &sides {
+                    cols.push(format!("{:.4}", s.gauges[i][k]));
+                }
+            }
             println!("{:.2}, {}", i as f64 * SAMPLE, cols.join(", "));
         }
     }
-    for (k, g) in sph.world.gauges.iter().enumerate() {
-        let (mut worst, mut worst_rel, mut at) = (0.0f32, 0.0f32, 0.0);
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        for i in 0..n {
-            let (a, b) = (sph.gauges[i][k], mixed.gauges[i][k]);
-            lo = lo.min(a);
-            hi = hi.max(a);
-            let d = (a - b).abs();
-            if d > worst {
-                worst = d;
-                at = i as f64 * SAMPLE;
+    for (name, s) in &sides[1..] {
+        for (k, g) in names.iter().enumerate() {
+            let (mut worst, mut worst_rel, mut at) = (0.0f32, 0.0f32, 0.0);
+            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for i in 0..n {
+                let (a, b) = (sph.gauges[i][k], s.gauges[i][k]);
+                lo = lo.min(a);
+                hi = hi.max(a);
+                let d = (a - b).abs();
+                if d > worst {
+                    worst = d;
+                    at = i as f64 * SAMPLE;
+                }
+                worst_rel = worst_rel.max(d / a.max(1e-6));
             }
-            worst_rel = worst_rel.max(d / a.max(1e-6));
+            println!(
+                "{name}: gauge {g:<8} sph range [{lo:.4}, {hi:.4}] m; largest |{name} − sph| {:.2} mm at t = {at:.2} s = {:.2} % of the height, {:.1} % of the sph range",
+                worst * 1e3,
+                worst_rel * 100.0,
+                100.0 * worst / (hi - lo).max(1e-6)
+            );
         }
+        // The surface height field: RMS and largest |mixed − sph| over the lattice and samples.
+        let m = sph.fields.len().min(s.fields.len());
+        let (mut sq, mut worst, mut count, mut depth) = (0.0f64, 0.0f32, 0usize, 0.0f64);
+        for (a, b) in sph.fields[..m].iter().zip(&s.fields[..m]) {
+            for (&ya, &yb) in a.iter().zip(b) {
+                let d = (ya - yb).abs();
+                sq += (d as f64).powi(2);
+                worst = worst.max(d);
+                depth += ya as f64;
+                count += 1;
+            }
+        }
+        let (rms, mean) = (
+            (sq / count.max(1) as f64).sqrt(),
+            depth / count.max(1) as f64,
+        );
         println!(
-            "gauge {:<8} sph range [{lo:.4}, {hi:.4}] m; largest |mixed − sph| {:.2} mm at t = {at:.2} s = {:.2} % of the height, {:.1} % of the sph range",
-            g.name,
-            worst * 1e3,
-            worst_rel * 100.0,
-            100.0 * worst / (hi - lo).max(1e-6)
+            "{name}: surface height field ({FIELD_N}×{FIELD_N} points, {m} samples): RMS |{name} − sph| {:.2} mm = {:.2} % of the mean height {:.4} m, largest {:.2} mm",
+            rms * 1e3,
+            100.0 * rms / mean,
+            mean,
+            worst * 1e3
         );
     }
-    // The surface height field: RMS and largest |mixed − sph| over the lattice and the samples.
-    let m = sph.fields.len().min(mixed.fields.len());
-    let (mut sq, mut worst, mut count, mut depth) = (0.0f64, 0.0f32, 0usize, 0.0f64);
-    for (a, b) in sph.fields[..m].iter().zip(&mixed.fields[..m]) {
-        for (&ya, &yb) in a.iter().zip(b) {
-            let d = (ya - yb).abs();
-            sq += (d as f64).powi(2);
-            worst = worst.max(d);
-            depth += ya as f64;
-            count += 1;
-        }
-    }
-    let (rms, mean) = (
-        (sq / count.max(1) as f64).sqrt(),
-        depth / count.max(1) as f64,
-    );
-    println!(
-        "surface height field ({FIELD_N}×{FIELD_N} points, {m} samples): RMS |mixed − sph| {:.2} mm = {:.2} % of the mean height {:.4} m, largest {:.2} mm",
-        rms * 1e3,
-        100.0 * rms / mean,
-        mean,
-        worst * 1e3
-    );
 }
