@@ -21,7 +21,9 @@
 //! and the kinetic energy rose by about 3 J in 0.1 s. With the nodes `2h` above `l` the same run keeps
 //! dissipating (7.3 J lost by 2 s, pure SPH 8.1 J).
 //! Rows below `j` are fluid and hold the MAC bulk, the MIXB and MIXA bands and the bottom of the
-//! SPH band.
+//! SPH band. This is the layout of every column while the band is flat; a band that follows the
+//! surface ([`super::band`]) shifts a column's limit, bands and node row down together, whole
+//! cells at a time, so the same rules hold column by column.
 
 use glam::{DVec3, Vec3};
 
