@@ -50,6 +50,9 @@ pub enum Setting {
     MaxDt(f32),
     /// SPH's numerical speed of sound, m/s.
     SoundSpeed(f32),
+    /// The mixed model's band: following the surface (`[mixed.follow]` with its defaults
+    /// unless the scene gives its own) or held at `l`.
+    Band(bool),
 }
 
 impl Setting {
@@ -65,6 +68,7 @@ impl Setting {
             Setting::Cfl(_) => "cfl",
             Setting::MaxDt(_) => "max_dt",
             Setting::SoundSpeed(_) => "speed_of_sound",
+            Setting::Band(_) => "band",
         }
     }
 
@@ -80,6 +84,8 @@ impl Setting {
             Setting::Cfl(c) => format!("{c}"),
             Setting::MaxDt(d) => format!("{d:e}"),
             Setting::SoundSpeed(c) => format!("{c}"),
+            Setting::Band(true) => "follow".to_string(),
+            Setting::Band(false) => "fixed".to_string(),
         }
     }
 
@@ -118,6 +124,11 @@ impl Setting {
             Setting::SoundSpeed(c) => {
                 spec.fluid.speed_of_sound = Some(c);
                 spec.fluid.p0 = None;
+            }
+            Setting::Band(follow) => {
+                if let Some(m) = spec.mixed.as_mut() {
+                    m.follow = follow.then(|| m.follow.unwrap_or_default());
+                }
             }
         }
     }

@@ -153,12 +153,15 @@ pub fn studies(quick: bool) -> Vec<Study> {
                 sweeps: vec![
                     list(&[Mode(SolverMode::Sph), Mode(SolverMode::Mixed)]),
                     list(&[MixedDepth(0.145), MixedDepth(0.15), MixedDepth(0.165)]),
+                    list(&[Band(false), Band(true)]),
                     list(&[Poisson(PoissonSolver::Sor), Poisson(PoissonSolver::Mgpcg)]),
                     list(&[Tolerance(1e-3), Tolerance(1e-6)]),
                 ],
+                // To 0.5 s: past the crater's deepest point (0.42 s), where a band held at `l`
+                // and one that follows the surface part.
                 kind: Kind::Drop {
                     reference: list(&[Spacing(0.016), Mode(SolverMode::Sph)]),
-                    until: 0.3,
+                    until: 0.5,
                     gauge_every: 0.02,
                     field_every: 0.06,
                     field_n: 8,
