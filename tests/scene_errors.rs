@@ -194,41 +194,38 @@ fn drop_following(fields: &str) -> String {
         )
 }
 
+/// The error refusing `text`: it names `field` (unless `None`) and the line holding `at`.
+fn refused(text: &str, field: Option<&str>, at: &str) -> String {
+    let e = parse(text).unwrap_err();
+    if let Some(field) = field {
+        assert_eq!(e.field, field, "{e}");
+    }
+    assert_eq!(e.line, Some(common::line_of(text, at)), "{e}");
+    e.to_string()
+}
+
 #[test]
 fn a_band_that_would_rise_as_soon_as_it_drops_is_refused() {
     let text = drop_following("lower_below = 0.9\nraise_above = 0.8");
-    let e = parse(&text).unwrap_err();
-    assert_eq!(e.field, "mixed.follow.raise_above", "{e}");
-    assert_eq!(
-        e.line,
-        Some(common::line_of(&text, "raise_above = 0.8")),
-        "{e}"
-    );
-    assert!(e.to_string().contains("lower_below"), "{e}");
+    let e = refused(&text, Some("mixed.follow.raise_above"), "raise_above = 0.8");
+    assert!(e.contains("lower_below"), "{e}");
 }
 
 #[test]
 fn a_band_drop_deeper_than_the_layout_allows_is_refused_with_what_fits() {
     // l = 0.15 m, 4h = 0.048 m: four cells of 0.025 m fit above the floor, not eight.
     let text = drop_following("max_drop = 0.2");
-    let e = parse(&text).unwrap_err();
-    assert_eq!(e.field, "mixed.follow.max_drop", "{e}");
-    assert_eq!(
-        e.line,
-        Some(common::line_of(&text, "max_drop = 0.2")),
-        "{e}"
-    );
-    assert!(e.to_string().contains("at most 0.1 m (4 cells)"), "{e}");
+    let e = refused(&text, Some("mixed.follow.max_drop"), "max_drop = 0.2");
+    assert!(e.contains("at most 0.1 m (4 cells)"), "{e}");
     let less = drop_following("max_drop = 0.01");
-    let e = parse(&less).unwrap_err();
-    assert!(e.to_string().contains("less than one MAC cell"), "{e}");
+    let e = refused(&less, Some("mixed.follow.max_drop"), "max_drop = 0.01");
+    assert!(e.contains("less than one MAC cell"), "{e}");
     assert!(parse(&drop_following("max_drop = 0.05")).is_ok());
 }
 
 #[test]
 fn an_unknown_field_of_the_following_band_is_refused() {
     let text = drop_following("speed = 2.0");
-    let e = parse(&text).unwrap_err();
-    assert!(e.to_string().contains("speed"), "{e}");
-    assert_eq!(e.line, Some(common::line_of(&text, "speed = 2.0")), "{e}");
+    let e = refused(&text, None, "speed = 2.0");
+    assert!(e.contains("speed"), "{e}");
 }

@@ -494,21 +494,27 @@ impl MacGrid {
             "row {j} is not an interior row"
         );
         for k in 1..=self.n[2] {
-            for jj in 1..=self.n[1] {
-                for i in 1..=self.n[0] {
-                    let n = self.index(i, jj, k);
-                    let want = if self.obstacle[n] || jj > j + 1 {
-                        CellKind::Solid
-                    } else if jj >= j {
-                        CellKind::Prescribed
-                    } else {
-                        CellKind::Fluid
-                    };
-                    if self.kind[n] != want {
-                        self.kind[n] = want;
-                        self.topology_dirty = true;
-                    }
-                }
+            for i in 1..=self.n[0] {
+                self.stack_column(i, k, j, j + 1);
+            }
+        }
+    }
+
+    /// Column `(i, k)`: fluid under row `j`, prescribed from `j` to `top`, solid above `top`;
+    /// obstacles stay solid.
+    fn stack_column(&mut self, i: usize, k: usize, j: usize, top: usize) {
+        for jj in 1..=self.n[1] {
+            let n = self.index(i, jj, k);
+            let want = if self.obstacle[n] || jj > top {
+                CellKind::Solid
+            } else if jj >= j {
+                CellKind::Prescribed
+            } else {
+                CellKind::Fluid
+            };
+            if self.kind[n] != want {
+                self.kind[n] = want;
+                self.topology_dirty = true;
             }
         }
     }
@@ -525,20 +531,7 @@ impl MacGrid {
                 && (1..=self.n[2]).contains(&k),
             "cell ({i}, {j}, {k}) is not an interior cell"
         );
-        for jj in 1..=self.n[1] {
-            let n = self.index(i, jj, k);
-            let want = if self.obstacle[n] {
-                CellKind::Solid
-            } else if jj >= j {
-                CellKind::Prescribed
-            } else {
-                CellKind::Fluid
-            };
-            if self.kind[n] != want {
-                self.kind[n] = want;
-                self.topology_dirty = true;
-            }
-        }
+        self.stack_column(i, k, j, self.n[1]);
     }
 
     /// What the prescribed cells impose on the fluid cells beside them.
