@@ -36,6 +36,8 @@ pub enum Setting {
     /// MAC cells along each side of the (square) cavity; markers at two per cell and axis, and
     /// two cells of thickness.
     Cells(usize),
+    /// The MAC cell edge `mac.cell_size`, metres.
+    CellSize(f64),
     /// Solver mode.
     Mode(Mode),
     /// The mixed model's SPH/MIXA limit below the initial surface, metres.
@@ -61,6 +63,7 @@ impl Setting {
         match self {
             Setting::Spacing(_) => "spacing",
             Setting::Cells(_) => "cells",
+            Setting::CellSize(_) => "cell_size",
             Setting::Mode(_) => "mode",
             Setting::MixedDepth(_) => "mixed_depth",
             Setting::Poisson(_) => "poisson",
@@ -77,6 +80,7 @@ impl Setting {
         match self {
             Setting::Spacing(s) => format!("{s}"),
             Setting::Cells(n) => format!("{n}"),
+            Setting::CellSize(c) => format!("{c}"),
             Setting::Mode(m) => m.name().to_string(),
             Setting::MixedDepth(d) => format!("{d}"),
             Setting::Poisson(p) => poisson_name(*p).to_string(),
@@ -108,6 +112,7 @@ impl Setting {
                 spec.particles.h = None;
                 set_thickness(spec, 2.0 * cell);
             }
+            Setting::CellSize(c) => spec.mac.cell_size = Some(c),
             Setting::Mode(m) => spec.mode = m,
             Setting::MixedDepth(d) => {
                 spec.mixed = Some(crate::scene::MixedParams {

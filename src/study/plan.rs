@@ -147,12 +147,18 @@ pub fn studies(quick: bool) -> Vec<Study> {
                 about: "drop: mixed against the finest pure-SPH run (a reference run, not truth)",
                 scene_text: DROP,
                 layers_z: None,
-                // With the default cell (2.5 spacings) the drop's mixed layout fits at spacing
-                // 0.02 m only for depths 0.145–0.17 m (`macsph check --mode mixed`).
-                base: list(&[Spacing(0.02), Mode(SolverMode::Mixed), MixedDepth(0.15)]),
+                // At spacing 0.02 m with cells of 0.025 m (the tests' coarse drop) the layout
+                // fits the bundled depth, 0.12 m, with room for the band to drop two cells
+                // (one at 0.14 m, none from 0.15 m: `macsph check --mode mixed`).
+                base: list(&[
+                    Spacing(0.02),
+                    CellSize(0.025),
+                    Mode(SolverMode::Mixed),
+                    MixedDepth(0.12),
+                ]),
                 sweeps: vec![
                     list(&[Mode(SolverMode::Sph), Mode(SolverMode::Mixed)]),
-                    list(&[MixedDepth(0.145), MixedDepth(0.15), MixedDepth(0.165)]),
+                    list(&[MixedDepth(0.11), MixedDepth(0.12), MixedDepth(0.14)]),
                     list(&[Band(false), Band(true)]),
                     list(&[Poisson(PoissonSolver::Sor), Poisson(PoissonSolver::Mgpcg)]),
                     list(&[Tolerance(1e-3), Tolerance(1e-6)]),
