@@ -147,7 +147,7 @@ fn main() {
         .1
         .world
         .coupling()
-        .is_some_and(|c| c.layout.follow.is_some());
+        .is_some_and(|c| c.layout().follow.is_some());
     if follows {
         sides[1].0 = "follow";
         if !follow_only {

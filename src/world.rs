@@ -424,8 +424,8 @@ impl World {
         let mixed = self.mode == Mode::Mixed;
         let mut v = vec![solver(Stage::Reorder, 0)];
         if let Some(c) = self.coupling.as_ref() {
-            if let Some(f) = c.layout.follow {
-                let what = if c.layout.max_drop == 0 {
+            if let Some(f) = c.layout().follow {
+                let what = if c.layout().max_drop == 0 {
                     "no room under l for a drop of one MAC cell: the band stays at l"
                 } else {
                     "the band follows the surface"
@@ -435,7 +435,7 @@ impl World {
                     origin: format!(
                         "mixed.follow (max_drop = {:.3} m, lower_below = {}, raise_above = {}, \
                          hold = {} s): {what}",
-                        c.layout.max_drop as f64 * c.layout.cell,
+                        c.layout().max_drop as f64 * c.layout().cell,
                         f.lower_below,
                         f.raise_above,
                         f.hold
@@ -1082,7 +1082,7 @@ impl World {
     /// Heights of the layer boundaries and the mesh's box (`mixed` mode).
     pub fn layers(&self) -> Option<Layers> {
         self.coupling.as_ref().map(|c| {
-            let mut l = c.layout.layers();
+            let mut l = c.layout().layers();
             l.dropped = c.band.dropped();
             l
         })

@@ -147,7 +147,7 @@ fn crater_floor_rebounds_when_the_band_follows_the_surface() {
     );
     // The pure-SPH crater is deeper than the fixed band's nodes can follow.
     let c = coarse_drop("mixed", false);
-    let lay = c.coupling().unwrap().layout;
+    let lay = *c.coupling().unwrap().layout();
     assert!(depth < lay.node_height() as f32 + 2.0 * lay.h);
     // Following, the gauge stays within 5 % of the pool's depth (0.27 m) of the SPH run's.
     assert!(

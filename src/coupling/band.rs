@@ -186,23 +186,13 @@ impl Band {
     /// The class of a particle at `x`.
     #[inline(always)]
     pub fn class_of(&self, x: Vec3) -> ParticleClass {
-        let l = self.limit_at(x);
-        let h2 = 2.0 * self.layout.h;
-        if x.y >= l {
-            ParticleClass::Sph
-        } else if x.y >= l - h2 {
-            ParticleClass::MixA
-        } else if x.y >= l - 2.0 * h2 {
-            ParticleClass::MixB
-        } else {
-            ParticleClass::Mac
-        }
+        self.layout.class_under(x.y, self.limit_at(x))
     }
 
     /// The MIXA blend weight `β = (l − y)/(2h)` at `x`, clamped to `[0, 1]` (eq. 11).
     #[inline(always)]
     pub fn beta(&self, x: Vec3) -> f32 {
-        ((self.limit_at(x) - x.y) / (2.0 * self.layout.h)).clamp(0.0, 1.0)
+        self.layout.beta_under(x.y, self.limit_at(x))
     }
 
     /// Applies the rules to the liquid fractions `fraction(i, k, row)` (0-based column, 1-based

@@ -258,24 +258,25 @@ impl Layout {
         })
     }
 
-    /// The class a particle at height `y` belongs to.
+    /// The class of a particle at height `y` under the SPH/MIXA limit `limit` (`l`, or a
+    /// column's own limit when the band follows the surface).
     #[inline(always)]
-    pub fn class_of(&self, y: f32) -> ParticleClass {
-        if y >= self.limit {
+    pub fn class_under(&self, y: f32, limit: f32) -> ParticleClass {
+        if y >= limit {
             ParticleClass::Sph
-        } else if y >= self.limit - 2.0 * self.h {
+        } else if y >= limit - 2.0 * self.h {
             ParticleClass::MixA
-        } else if y >= self.limit - 4.0 * self.h {
+        } else if y >= limit - 4.0 * self.h {
             ParticleClass::MixB
         } else {
             ParticleClass::Mac
         }
     }
 
-    /// The MIXA blend weight `β = (l − y)/(2h)`, clamped to `[0, 1]` (eq. 11).
+    /// The MIXA blend weight `β = (limit − y)/(2h)`, clamped to `[0, 1]` (eq. 11).
     #[inline(always)]
-    pub fn beta(&self, y: f32) -> f32 {
-        ((self.limit - y) / (2.0 * self.h)).clamp(0.0, 1.0)
+    pub fn beta_under(&self, y: f32, limit: f32) -> f32 {
+        ((limit - y) / (2.0 * self.h)).clamp(0.0, 1.0)
     }
 
     /// Height of the node row `j` (the lowest prescribed row's centres), metres.

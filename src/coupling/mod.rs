@@ -148,7 +148,6 @@ impl MacState {
 /// their scratch, reused so a step allocates nothing once warm.
 #[derive(Debug)]
 pub struct Coupling {
-    pub layout: Layout,
     /// The band's limit per column (flat at `l`, or following the surface).
     pub band: band::Band,
     pub nodes: nodes::Nodes,
@@ -176,7 +175,6 @@ pub struct Coupling {
 impl Coupling {
     pub fn new(band: band::Band, nodes: nodes::Nodes) -> Self {
         Self {
-            layout: *band.layout(),
             band,
             nodes,
             in_sums: Vec::new(),
@@ -190,6 +188,11 @@ impl Coupling {
             marker_v: Vec::new(),
             transitions: 0,
         }
+    }
+
+    /// The layout of the run (the band's, flat at `l`).
+    pub fn layout(&self) -> &Layout {
+        self.band.layout()
     }
 
     /// MIXA and MIXB particles of the current step.

@@ -44,7 +44,7 @@ pub fn column_names(world: &World) -> Arc<[String]> {
     }
     if let Some(c) = world.coupling() {
         names.push("class_changes".to_string());
-        if c.layout.follow.is_some() {
+        if c.layout().follow.is_some() {
             names.extend(BAND_COLUMNS.iter().map(|s| s.to_string()));
         }
     }
@@ -96,10 +96,10 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
     }
     if let Some(c) = world.coupling() {
         values.push(c.transitions as f64);
-        if c.layout.follow.is_some() {
+        if c.layout().follow.is_some() {
             values.extend([
                 c.band.dropped_columns() as f64,
-                c.band.deepest() as f64 * c.layout.cell,
+                c.band.deepest() as f64 * c.layout().cell,
             ]);
         }
     }
