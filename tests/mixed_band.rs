@@ -12,24 +12,19 @@
 mod common;
 
 use macsph::mac::CellKind;
-use macsph::scene::Scene;
 use macsph::world::World;
 
 /// `scenes/drop.toml` at spacing 0.02 m in `mode`, the band following the surface or not.
 fn coarse_drop(mode: &str, follow: bool) -> World {
-    let text = std::fs::read_to_string(common::repo("scenes/drop.toml")).unwrap();
-    let mut coarse = text
-        .replacen("spacing = 0.01\n", "spacing = 0.02\n", 1)
-        .replacen("mode = \"sph\"", &format!("mode = \"{mode}\""), 1)
-        .replacen("[mac]\n", "[mac]\ncell_size = 0.025\n", 1);
-    if !follow {
-        coarse = coarse.replacen("[mixed.follow]\n", "", 1);
-    }
-    assert!(coarse.contains("spacing = 0.02\n") && coarse.contains("cell_size = 0.025"));
-    assert_eq!(coarse.contains("[mixed.follow]"), follow);
-    let scene =
-        Scene::parse(&common::repo("scenes/drop.toml"), coarse).unwrap_or_else(|e| panic!("{e}"));
-    World::new(scene).unwrap_or_else(|e| panic!("{e}"))
+    common::coarse_world("drop.toml", mode, |text| {
+        let text = if follow {
+            text
+        } else {
+            text.replacen("[mixed.follow]\n", "", 1)
+        };
+        assert_eq!(text.contains("[mixed.follow]"), follow);
+        text
+    })
 }
 
 /// The first broken rule of the layout under a moving band, if any.

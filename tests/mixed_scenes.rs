@@ -15,24 +15,11 @@ mod common;
 
 use glam::Vec3;
 use macsph::particles::ParticleClass;
-use macsph::scene::Scene;
 use macsph::world::World;
 
 /// The bundled scene at spacing 0.02 m in mixed mode.
 fn coarse(name: &str) -> World {
-    let text = std::fs::read_to_string(common::repo(&format!("scenes/{name}"))).unwrap();
-    let coarse = text
-        .replacen("spacing = 0.01\n", "spacing = 0.02\n", 1)
-        .replacen("mode = \"sph\"", "mode = \"mixed\"", 1)
-        .replacen("[mac]\n", "[mac]\ncell_size = 0.025\n", 1);
-    assert!(
-        coarse.contains("spacing = 0.02\n")
-            && coarse.contains("mode = \"mixed\"")
-            && coarse.contains("cell_size = 0.025")
-    );
-    let scene = Scene::parse(&common::repo(&format!("scenes/{name}")), coarse)
-        .unwrap_or_else(|e| panic!("{e}"));
-    World::new(scene).unwrap_or_else(|e| panic!("{e}"))
+    common::coarse_world(name, "mixed", |text| text)
 }
 
 /// Per-id snapshot of the state at the start of a step.

@@ -39,6 +39,24 @@ pub fn world_from(text: &str) -> World {
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// A bundled scene (`drop.toml`, `cubes.toml`) at twice its spacing, 0.02 m, in `mode`, with MAC
+/// cells of 0.025 m; `edit` may change the text further before it is parsed.
+pub fn coarse_world(name: &str, mode: &str, edit: impl FnOnce(String) -> String) -> World {
+    let path = repo(&format!("scenes/{name}"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let coarse = text
+        .replacen("spacing = 0.01\n", "spacing = 0.02\n", 1)
+        .replacen("mode = \"sph\"", &format!("mode = \"{mode}\""), 1)
+        .replacen("[mac]\n", "[mac]\ncell_size = 0.025\n", 1);
+    assert!(
+        coarse.contains("spacing = 0.02\n")
+            && coarse.contains(&format!("mode = \"{mode}\""))
+            && coarse.contains("cell_size = 0.025")
+    );
+    let scene = Scene::parse(&path, edit(coarse)).unwrap_or_else(|e| panic!("{e}"));
+    World::new(scene).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// The 1-based number of the first line of `text` containing `needle`.
 pub fn line_of(text: &str, needle: &str) -> usize {
     text.lines()
