@@ -4,34 +4,71 @@ use super::{CellKind, MacGrid};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
+/// Cell and weight along one axis for the index-space coordinate `f` of an axis with `n`
+/// interior cells: `f` clamped to `[0, n + 1]`, its floor (at most `n`) and the remainder.
+/// A NaN coordinate gives cell 0, weight 0.
+#[inline(always)]
+pub(crate) fn axis_cell(f: f64, n: usize) -> (usize, f64) {
+    // `max` and `min` rather than `clamp`: no assertion on the bounds, and `max` maps NaN to 0.
+    let x = f.max(0.0).min((n + 1) as f64);
+    // `x ≥ 0`: the cast is the floor (without the libm call `floor` is on baseline x86-64);
+    // through `i64`, the plain conversion instruction.
+    let i = (x as i64 as usize).min(n);
+    (i, x - i as f64)
+}
+
+/// Trilinear interpolation of a cell-sized field (ghost layer included, `(n0+2)·(n1+2)·(n2+2)`
+/// values, strides `1, s1, s2`) from cell `(i, j, k)` with weights `(tx, ty, tz)`.
+///
+/// # Safety
+/// `field` holds `s2·(n2 + 2)` values, `s1 = n0 + 2`, `s2 = s1·(n1 + 2)`, and each index is at
+/// most its axis's `n` (as [`axis_cell`] gives): the farthest value read, `c + 1 + s1 + s2`, is
+/// then at most `(n0 + 1) + s1·(n1 + 1) + s2·(n2 + 1) = len − 1`.
+#[inline(always)]
+pub(crate) unsafe fn trilinear_cells(
+    field: &[f64],
+    (s1, s2): (usize, usize),
+    (i, tx): (usize, f64),
+    (j, ty): (usize, f64),
+    (k, tz): (usize, f64),
+) -> f64 {
+    let c = i + s1 * j + s2 * k;
+    debug_assert!(
+        c + 1 + s1 + s2 < field.len(),
+        "interpolation cell out of the field"
+    );
+    // SAFETY: every index below is at most `c + 1 + s1 + s2`, in bounds by the contract.
+    let at = |m: usize| unsafe { *field.get_unchecked(m) };
+    let lx = |m: usize| at(m) + tx * (at(m + 1) - at(m));
+    let y0 = lx(c) + ty * (lx(c + s1) - lx(c));
+    let y1 = lx(c + s2) + ty * (lx(c + s2 + s1) - lx(c + s2));
+    y0 + tz * (y1 - y0)
+}
+
 impl MacGrid {
     /// Trilinear interpolation of a cell-sized field at index-space coordinate `f` (cell or face
     /// `(i, j, k)` sits at `f = (i, j, k)`), clamped to the array.
     #[inline]
     fn trilinear(&self, field: &[f64], f: DVec3) -> f64 {
-        let mut i0 = [0usize; 3];
-        let mut t = [0.0; 3];
-        for b in 0..3 {
-            let x = f[b].clamp(0.0, (self.n[b] + 1) as f64);
-            // `x ≥ 0` (or NaN, which `as` maps to 0 as well): the cast is the floor, without
-            // the libm call `floor` is on baseline x86-64.
-            let i = (x as usize).min(self.n[b]);
-            i0[b] = i;
-            t[b] = x - i as f64;
+        let n = self.n;
+        assert_eq!(field.len(), self.kind.len(), "not a cell-sized field");
+        // SAFETY: a cell-sized field (checked), the grid's strides, `axis_cell` indices.
+        unsafe {
+            trilinear_cells(
+                field,
+                (self.s[1], self.s[2]),
+                axis_cell(f.x, n[0]),
+                axis_cell(f.y, n[1]),
+                axis_cell(f.z, n[2]),
+            )
         }
-        let (s1, s2) = (self.s[1], self.s[2]);
-        let c = i0[0] + s1 * i0[1] + s2 * i0[2];
-        let lx = |c: usize| field[c] + t[0] * (field[c + 1] - field[c]);
-        let y0 = lx(c) + t[1] * (lx(c + s1) - lx(c));
-        let y1 = lx(c + s2) + t[1] * (lx(c + s2 + s1) - lx(c + s2));
-        y0 + t[2] * (y1 - y0)
     }
 
     /// Velocity at `x` (m), m/s: each component interpolated trilinearly from its own faces,
     /// ghost faces included, so the wall condition holds at the walls (a no-slip wall gives its
     /// own velocity). Points outside the grid are clamped to its ghost layer.
     pub fn velocity_at(&self, x: DVec3) -> DVec3 {
-        let r = (x - self.origin) / self.h;
+        let r = (x - self.origin) * self.inv_h();
         let mut v = DVec3::ZERO;
         for a in 0..3 {
             let mut f = r + DVec3::splat(0.5);
@@ -44,7 +81,7 @@ impl MacGrid {
     /// Kinematic pressure `p/ρ` at `x` (m), m²/s², trilinear from the cell centres; next to walls
     /// the solid cells hold the hydrostatic extrapolation of their fluid neighbours.
     pub fn pressure_at(&self, x: DVec3) -> f64 {
-        let r = (x - self.origin) / self.h;
+        let r = (x - self.origin) * self.inv_h();
         self.trilinear(&self.p, r + DVec3::splat(0.5))
     }
 

@@ -43,7 +43,7 @@
 //! closed domain ([`MacStepStats::rhs_l2`]).
 
 mod impulse;
-mod interp;
+pub(crate) mod interp;
 mod momentum;
 mod multigrid;
 mod params;
@@ -317,6 +317,11 @@ impl MacGrid {
     /// Cell edge, m.
     pub fn cell_size(&self) -> f64 {
         self.h
+    }
+    /// `1 / cell_size`, 1/m: interpolation takes index-space coordinates by a multiply.
+    #[inline]
+    pub(crate) fn inv_h(&self) -> f64 {
+        1.0 / self.h
     }
     /// Lower corner of the interior, m.
     pub fn origin(&self) -> DVec3 {
