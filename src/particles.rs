@@ -131,3 +131,36 @@ pub struct PermuteScratch {
     vec3s: Vec<Vec3>,
     classes: Vec<ParticleClass>,
 }
+
+/// Writes from a parallel loop into elements of one slice that no two iterations share: a
+/// particle array written through a list that holds each particle index once (the class lists,
+/// the neighbour grid's order). Indices are bounds-checked; that no two iterations write the
+/// same element is the caller's promise.
+pub(crate) struct DisjointWrites<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+impl<T> DisjointWrites<T> {
+    pub(crate) fn new(slice: &mut [T]) -> Self {
+        Self {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+        }
+    }
+
+    /// The element at `k`.
+    ///
+    /// # Safety
+    /// No other iteration of the loop touches element `k`, and the slice outlives the loop.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    pub(crate) unsafe fn at(&self, k: usize) -> &mut T {
+        assert!(k < self.len, "index {k} out of {} elements", self.len);
+        &mut *self.ptr.add(k)
+    }
+}
+
+// SAFETY: the writes through it are disjoint by the promise of `at`.
+unsafe impl<T: Send> Sync for DisjointWrites<T> {}
+unsafe impl<T: Send> Send for DisjointWrites<T> {}

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use super::Coupling;
 use crate::mac::MacGrid;
-use crate::particles::{ParticleClass, Particles};
+use crate::particles::{DisjointWrites, ParticleClass, Particles};
 use crate::sph::Tait;
 
 /// SPH pressure (Pa) for the grid's kinematic pressure at `x`: `ρ0·p/ρ`, clamped like eq. 6 is.
@@ -64,19 +64,54 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
                 1
             })
             .sum();
-    c.mix.clear();
-    c.markers.clear();
-    for (i, cl) in p.class.iter().enumerate() {
-        match cl {
-            ParticleClass::Sph => {}
-            ParticleClass::MixA => c.mix.push(i as u32),
-            ParticleClass::MixB => {
-                c.mix.push(i as u32);
-                c.markers.push(i as u32);
-            }
-            ParticleClass::Mac => c.markers.push(i as u32),
-        }
-    }
+    build_lists(&p.class, c);
     c.transitions = changed;
     changed
+}
+
+/// Particles per chunk of the parallel list build.
+const LIST_CHUNK: usize = 8192;
+
+/// This step's class lists, in index order: `mix` (MIXA and MIXB) and `markers` (MIXB and MAC).
+/// Two parallel passes: count per chunk, then each chunk fills its own range of the lists.
+fn build_lists(class: &[ParticleClass], c: &mut Coupling) {
+    let is_mix = |k: &ParticleClass| matches!(k, ParticleClass::MixA | ParticleClass::MixB);
+    let is_marker = |k: &ParticleClass| matches!(k, ParticleClass::MixB | ParticleClass::Mac);
+    c.list_starts.clear();
+    c.list_starts
+        .par_extend(class.par_chunks(LIST_CHUNK).map(|chunk| {
+            let mix = chunk.iter().filter(|k| is_mix(k)).count();
+            let markers = chunk.iter().filter(|k| is_marker(k)).count();
+            [mix, markers]
+        }));
+    // Counts to starting offsets.
+    let mut total = [0usize; 2];
+    for s in c.list_starts.iter_mut() {
+        let count = *s;
+        *s = total;
+        total = [total[0] + count[0], total[1] + count[1]];
+    }
+    c.mix.resize(total[0], 0);
+    c.markers.resize(total[1], 0);
+    let mix = DisjointWrites::new(&mut c.mix);
+    let markers = DisjointWrites::new(&mut c.markers);
+    class
+        .par_chunks(LIST_CHUNK)
+        .zip(c.list_starts.par_iter())
+        .enumerate()
+        .for_each(|(b, (chunk, &[mut m, mut k]))| {
+            for (j, cl) in chunk.iter().enumerate() {
+                let i = (b * LIST_CHUNK + j) as u32;
+                // SAFETY: chunk `b` writes only its own ranges of the lists, from its starting
+                // offsets up to the next chunk's.
+                if is_mix(cl) {
+                    unsafe { *mix.at(m) = i };
+                    m += 1;
+                }
+                if is_marker(cl) {
+                    unsafe { *markers.at(k) = i };
+                    k += 1;
+                }
+            }
+        });
 }

@@ -17,7 +17,7 @@ use super::classes::grid_pressure;
 use super::sampler::Sampler;
 use super::Coupling;
 use crate::mac::MacGrid;
-use crate::particles::{ParticleClass, Particles};
+use crate::particles::{DisjointWrites, ParticleClass, Particles};
 use crate::sph::Tait;
 
 /// Before the grid step: `u^n` at every MIXB particle (eq. 10 needs it; MIXA does not).
@@ -45,50 +45,57 @@ pub fn mixb_and_mac_part(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt
     let n = c.mix.len();
     c.grid_after.resize(n, Vec3::ZERO);
     c.beta.resize(n, 0.0);
-    {
-        let x = &p.x;
-        let class = &p.class;
-        c.mix
-            .par_iter()
-            .zip(c.grid_after.par_iter_mut().zip(c.beta.par_iter_mut()))
-            .with_min_len(512)
-            .for_each(|(&i, (after, beta))| {
-                let i = i as usize;
-                *after = sampler.velocity(x[i].as_dvec3()).as_vec3();
-                *beta = if class[i] == ParticleClass::MixA {
-                    band.beta(x[i])
-                } else {
-                    0.0
-                };
-            });
-    }
     let inv_dt = if dt > 0.0 { 1.0 / dt } else { 0.0 };
-    for (k, &i) in c.mix.iter().enumerate() {
-        let i = i as usize;
-        if p.class[i] == ParticleClass::MixB {
-            let (u0, u1) = (c.grid_before[k], c.grid_after[k]);
-            p.v[i] = u1;
-            p.v_half[i] = 0.5 * (u0 + u1);
-            p.a[i] = (u1 - u0) * inv_dt;
-        }
-    }
+    let (x, class) = (&p.x, &p.class);
+    let v = DisjointWrites::new(&mut p.v);
+    let v_half = DisjointWrites::new(&mut p.v_half);
+    let a = DisjointWrites::new(&mut p.a);
+    c.mix
+        .par_iter()
+        .zip(c.grid_before.par_iter())
+        .zip(c.grid_after.par_iter_mut().zip(c.beta.par_iter_mut()))
+        .with_min_len(512)
+        .for_each(|((&i, &u0), (after, beta))| {
+            let i = i as usize;
+            let u1 = sampler.velocity(x[i].as_dvec3()).as_vec3();
+            *after = u1;
+            if class[i] == ParticleClass::MixA {
+                *beta = band.beta(x[i]);
+            } else {
+                *beta = 0.0;
+                // SAFETY: the mix list holds each particle once.
+                unsafe {
+                    *v.at(i) = u1;
+                    *v_half.at(i) = 0.5 * (u0 + u1);
+                    *a.at(i) = (u1 - u0) * inv_dt;
+                }
+            }
+        });
 }
 
 /// After the leap-frog: the SPH part of eq. 11 for MIXA. The kick gave `v_SPH^{n+1/2}` and the
 /// drift moved the particle with it; the blend replaces the velocity and corrects the drift by
 /// `dt·(v_blend − v_SPH)`.
 pub fn blend(c: &Coupling, p: &mut Particles, dt: f32) {
-    for (k, &i) in c.mix.iter().enumerate() {
-        let i = i as usize;
-        if p.class[i] != ParticleClass::MixA {
-            continue;
-        }
-        let beta = c.beta[k];
-        let v_sph = p.v_half[i];
-        let v = (1.0 - beta) * v_sph + beta * c.grid_after[k];
-        p.x[i] += (v - v_sph) * dt;
-        p.v_half[i] = v;
-    }
+    let class = &p.class;
+    let x = DisjointWrites::new(&mut p.x);
+    let v_half = DisjointWrites::new(&mut p.v_half);
+    c.mix
+        .par_iter()
+        .zip(c.beta.par_iter().zip(c.grid_after.par_iter()))
+        .with_min_len(1024)
+        .for_each(|(&i, (&beta, &u1))| {
+            let i = i as usize;
+            if class[i] != ParticleClass::MixA {
+                return;
+            }
+            // SAFETY: the mix list holds each particle once.
+            let (x_i, vh_i) = unsafe { (x.at(i), v_half.at(i)) };
+            let v_sph = *vh_i;
+            let v = (1.0 - beta) * v_sph + beta * u1;
+            *x_i += (v - v_sph) * dt;
+            *vh_i = v;
+        });
 }
 
 /// After the SPH step (the old values were needed in it): MIXB pressure from the grid at the new
@@ -97,29 +104,20 @@ pub fn blend(c: &Coupling, p: &mut Particles, dt: f32) {
 /// towards the grid's, like its velocity, was tried: it pulled the band's pressure towards the
 /// grid's hydrostatic one every step and fed a slow rise of the band, 0.6 J over 0.75 s on the
 /// coarse drop, so it is not done.)
-pub fn mixb_pressure_density(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait) {
+pub fn mixb_pressure_density(c: &Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait) {
     let t = *tait;
     let (x, class) = (&p.x, &p.class);
-    // `beta` is free after the blend: reuse it for the pressures.
-    c.beta.resize(c.mix.len(), 0.0);
-    c.mix
-        .par_iter()
-        .zip(c.beta.par_iter_mut())
-        .with_min_len(512)
-        .for_each(|(&i, out)| {
-            let i = i as usize;
-            *out = if class[i] == ParticleClass::MixB {
-                grid_pressure(grid, &t, x[i])
-            } else {
-                0.0
-            };
-        });
-    for (k, &i) in c.mix.iter().enumerate() {
+    let pr = DisjointWrites::new(&mut p.p);
+    let rho = DisjointWrites::new(&mut p.rho);
+    c.mix.par_iter().with_min_len(512).for_each(|&i| {
         let i = i as usize;
-        if p.class[i] == ParticleClass::MixB {
-            let pr = c.beta[k];
-            p.p[i] = pr;
-            p.rho[i] = t.density(pr);
+        if class[i] == ParticleClass::MixB {
+            let pg = grid_pressure(grid, &t, x[i]);
+            // SAFETY: the mix list holds each particle once.
+            unsafe {
+                *pr.at(i) = pg;
+                *rho.at(i) = t.density(pg);
+            }
         }
-    }
+    });
 }

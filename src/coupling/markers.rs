@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use super::sampler::Sampler;
 use super::Coupling;
 use crate::mac::MacGrid;
-use crate::particles::{ParticleClass, Particles};
+use crate::particles::{DisjointWrites, ParticleClass, Particles};
 
 /// MAC markers are moved every this many steps, a fixed share of them (by stable id) each step,
 /// by the time since their last move; MIXB particles, SPH neighbours, every step.
@@ -20,68 +20,66 @@ pub const MARKER_CADENCE: u64 = 4;
 /// end outside an open cell, or span more than half a cell, is left to
 /// [`MacGrid::advect_markers`] (substeps, sliding along walls). Moved MAC markers take the
 /// velocity that moved them (`v = v^{n+1/2}`, `a = 0`); MIXB particles keep the eq. 10
-/// velocities set before the SPH step.
-pub fn advect(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step: u64) {
+/// velocities set before the SPH step. One parallel pass over the markers, each writing only its
+/// own particle.
+pub fn advect(c: &Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step: u64) {
     let turn = step % MARKER_CADENCE;
-    c.moving.clear();
-    for &i in &c.markers {
-        let iu = i as usize;
-        if p.class[iu] == ParticleClass::MixB || p.id[iu] as u64 % MARKER_CADENCE == turn {
-            c.moving.push(i);
-        } else {
-            p.lag[iu] += dt;
-        }
-    }
     let sampler = Sampler::new(grid);
     let h = grid.cell_size();
-    let (x, lag, v_half, class) = (&p.x, &p.lag, &p.v_half, &p.class);
-    c.marker_x.resize(c.moving.len(), Vec3::ZERO);
-    c.marker_v.resize(c.moving.len(), Vec3::ZERO);
-    c.moving
-        .par_iter()
-        .zip(c.marker_x.par_iter_mut().zip(c.marker_v.par_iter_mut()))
-        .with_min_len(1024)
-        .for_each(|(&i, (xo, vo))| {
-            let i = i as usize;
-            let x0 = x[i];
-            let span = dt + lag[i];
-            let t = span as f64;
-            let xd = x0.as_dvec3();
-            // A MIXB particle drifts with its eq. 10 velocity `½(u^n + u^{n+1})` at `x^n`, the
-            // velocity its SPH neighbours saw (trapezoidal in time; the path's spatial change
-            // within one acoustic step, far under a cell, is second order and neglected). A MAC
-            // marker, moved every few steps, takes the explicit midpoint.
-            let v = if class[i] == ParticleClass::MixB {
-                v_half[i].as_dvec3()
-            } else {
-                let v1 = sampler.velocity(xd);
-                sampler.velocity(xd + 0.5 * t * v1)
-            };
-            let target = (xd + t * v).as_vec3();
-            if v.abs().max_element() * t < 0.5 * h && grid.is_open(target.as_dvec3()) {
-                *xo = target;
-                *vo = v.as_vec3();
-            } else {
-                let mut m = x0;
-                grid.advect_markers(std::slice::from_mut(&mut m), t);
-                *xo = m;
-                *vo = if span > 0.0 {
-                    (m - x0) / span
-                } else {
-                    Vec3::ZERO
-                };
-            }
-        });
-    for ((&i, &xn), &v) in c.moving.iter().zip(&c.marker_x).zip(&c.marker_v) {
+    let (id, class) = (&p.id, &p.class);
+    let x = DisjointWrites::new(&mut p.x);
+    let lag = DisjointWrites::new(&mut p.lag);
+    let v_half = DisjointWrites::new(&mut p.v_half);
+    let v_out = DisjointWrites::new(&mut p.v);
+    let a_out = DisjointWrites::new(&mut p.a);
+    c.markers.par_iter().with_min_len(1024).for_each(|&i| {
         let i = i as usize;
-        if p.class[i] == ParticleClass::Mac {
-            p.v_half[i] = v;
-            p.v[i] = v;
-            p.a[i] = Vec3::ZERO;
+        // SAFETY (all `at(i)` below): the marker list holds each particle once.
+        let lag_i = unsafe { lag.at(i) };
+        let mixb = class[i] == ParticleClass::MixB;
+        if !mixb && id[i] as u64 % MARKER_CADENCE != turn {
+            *lag_i += dt;
+            return;
         }
-        p.x[i] = xn;
-        p.lag[i] = 0.0;
-    }
+        let x_i = unsafe { x.at(i) };
+        let vh_i = unsafe { v_half.at(i) };
+        let x0 = *x_i;
+        let span = dt + *lag_i;
+        let t = span as f64;
+        let xd = x0.as_dvec3();
+        // A MIXB particle drifts with its eq. 10 velocity `½(u^n + u^{n+1})` at `x^n`, the
+        // velocity its SPH neighbours saw (trapezoidal in time; the path's spatial change within
+        // one acoustic step, far under a cell, is second order and neglected). A MAC marker,
+        // moved every few steps, takes the explicit midpoint.
+        let vel = if mixb {
+            vh_i.as_dvec3()
+        } else {
+            let v1 = sampler.velocity(xd);
+            sampler.velocity(xd + 0.5 * t * v1)
+        };
+        let target = (xd + t * vel).as_vec3();
+        let (xn, vn) = if vel.abs().max_element() * t < 0.5 * h && grid.is_open(target.as_dvec3()) {
+            (target, vel.as_vec3())
+        } else {
+            let mut m = x0;
+            grid.advect_markers(std::slice::from_mut(&mut m), t);
+            let vn = if span > 0.0 {
+                (m - x0) / span
+            } else {
+                Vec3::ZERO
+            };
+            (m, vn)
+        };
+        if !mixb {
+            *vh_i = vn;
+            unsafe {
+                *v_out.at(i) = vn;
+                *a_out.at(i) = Vec3::ZERO;
+            }
+        }
+        *x_i = xn;
+        *lag_i = 0.0;
+    });
 }
 
 /// `mode = "mac"`: every particle is a marker. `old` is scratch for the previous positions.

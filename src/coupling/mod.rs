@@ -163,11 +163,8 @@ pub struct Coupling {
     pub(crate) grid_after: Vec<Vec3>,
     /// `β` of the `mix` particles at the start of the step (0 for MIXB).
     pub(crate) beta: Vec<f32>,
-    /// The markers moved this step (indices).
-    pub(crate) moving: Vec<u32>,
-    /// Marker positions and velocities after the marker pass, in `moving` order.
-    pub(crate) marker_x: Vec<Vec3>,
-    pub(crate) marker_v: Vec<Vec3>,
+    /// Per chunk of the list build, where its entries start in `mix` and `markers`.
+    list_starts: Vec<[usize; 2]>,
     /// Particles that changed class in the last classification.
     pub transitions: usize,
 }
@@ -183,9 +180,7 @@ impl Coupling {
             grid_before: Vec::new(),
             grid_after: Vec::new(),
             beta: Vec::new(),
-            moving: Vec::new(),
-            marker_x: Vec::new(),
-            marker_v: Vec::new(),
+            list_starts: Vec::new(),
             transitions: 0,
         }
     }

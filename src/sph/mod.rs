@@ -9,7 +9,7 @@ use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use crate::effects::{DensityTerm, Pair, PairTerm};
-use crate::particles::{ParticleClass, Particles};
+use crate::particles::{DisjointWrites, ParticleClass, Particles};
 use boundary::Boundary;
 use grid::NeighbourGrid;
 use kernel::Kernel;
@@ -163,7 +163,7 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
         smooth.resize(out.len(), Vec3A::ZERO);
     }
     // Without a smoothing term the pass writes no correction (`smooth` stays empty).
-    let smooth_out = DisjointWrites(smooth.as_mut_ptr());
+    let smooth_out = DisjointWrites::new(smooth);
     out.par_iter_mut()
         .zip(wall_grad.par_iter_mut())
         .enumerate()
@@ -283,20 +283,6 @@ pub struct WallPressure {
     pub clamp_negative: bool,
 }
 
-/// Writes from a parallel loop into disjoint elements of one slice.
-struct DisjointWrites<T>(*mut T);
-impl<T> DisjointWrites<T> {
-    /// # Safety
-    /// `k` must be in bounds and written by one thread only.
-    #[inline(always)]
-    unsafe fn at(&self, k: usize) -> *mut T {
-        self.0.add(k)
-    }
-}
-// SAFETY: used only for disjoint writes.
-unsafe impl<T> Sync for DisjointWrites<T> {}
-unsafe impl<T> Send for DisjointWrites<T> {}
-
 /// Bring results computed in grid order back to particle order: for every SPH-treated particle
 /// `i = grid_order[k]`, `write(&mut target[i], &values[k])`. Other particles are left alone.
 fn scatter_to_sph_treated<T: Send, V: Sync>(
@@ -307,7 +293,7 @@ fn scatter_to_sph_treated<T: Send, V: Sync>(
     write: impl Fn(&mut T, &V) + Sync + Send,
 ) {
     assert!(class.len() == target.len() && grid_order.len() <= values.len());
-    let out = DisjointWrites(target.as_mut_ptr());
+    let out = DisjointWrites::new(target);
     grid_order
         .par_iter()
         .zip(values.par_iter())
@@ -317,7 +303,7 @@ fn scatter_to_sph_treated<T: Send, V: Sync>(
             if class[i].is_sph_treated() {
                 // SAFETY: `i < class.len() == target.len()` (indexing `class` checked it), and the
                 // grid holds each particle index at most once, so writes are disjoint.
-                unsafe { write(&mut *out.at(i), v) };
+                unsafe { write(out.at(i), v) };
             }
         });
 }
