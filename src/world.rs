@@ -649,6 +649,17 @@ impl World {
 
     /// Advance one step.
     pub fn step(&mut self) -> Result<(), BlowUp> {
+        // The stages run on a worker of the thread pool: their parallel loops then fork from
+        // inside it, rather than each handing its work over from this thread and sleeping until
+        // it is done (a wake-up per loop, and a mixed step has some thirty loops).
+        if rayon::current_thread_index().is_some() {
+            self.run_stages()
+        } else {
+            rayon::scope(|_| self.run_stages())
+        }
+    }
+
+    fn run_stages(&mut self) -> Result<(), BlowUp> {
         control::drain(self);
         for s in self.stage_ms.iter_mut() {
             *s = 0.0;
@@ -910,16 +921,32 @@ impl World {
         // over its neighbours: the step is invalid whatever the wall guard did with it.
         let support = self.kernel.support;
         let reach2 = (support / self.dt.max(f32::MIN_POSITIVE)).powi(2);
+        let speed2 = limit2.min(reach2);
+        // Every test without a branch (`&`, not `&&`; NaN fails each comparison), so a chunk is
+        // one straight pass; the first failing particle is looked for only once one fails.
+        let ok = |x: Vec3, v: Vec3, r: f32| {
+            let v2 = v.length_squared();
+            (v2 <= speed2) & (r >= 0.3 * rho0) & (r <= 3.0 * rho0) & x.is_finite()
+        };
+        let all_ok =
+            p.x.par_chunks(4096)
+                .zip(p.v_half.par_chunks(4096).zip(p.rho.par_chunks(4096)))
+                .all(|(xs, (vs, rs))| {
+                    let fine = xs
+                        .iter()
+                        .zip(vs.iter().zip(rs))
+                        .fold(true, |acc, (&x, (&v, &r))| acc & ok(x, v, r));
+                    fine && xs.iter().all(|&x| walls.is_fluid(x))
+                });
+        if all_ok {
+            return Ok(());
+        }
         let bad = (0..p.len())
             .into_par_iter()
             .with_min_len(4096)
             .find_first(|&i| {
                 let (x, v, r) = (p.x[i], p.v_half[i], p.rho[i]);
-                !(x.is_finite() && v.is_finite() && r.is_finite())
-                    || v.length_squared() > limit2
-                    || v.length_squared() > reach2
-                    || !(0.3 * rho0..=3.0 * rho0).contains(&r)
-                    || !walls.is_fluid(x)
+                !ok(x, v, r) || !walls.is_fluid(x)
             });
         let Some(i) = bad else { return Ok(()) };
         let (x, v, r) = (p.x[i], p.v_half[i], p.rho[i]);
