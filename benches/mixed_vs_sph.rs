@@ -8,6 +8,10 @@
 //! scene's band follows the surface (`[mixed.follow]`), a third run, `fixed`, holds the band at
 //! `l` (the paper's model), so both mixed runs are measured against sph under the same load;
 //! `--follow-only` leaves it out.
+//!
+//! With `--spread`, one more run, `sph_dt`, is pure SPH again with the Courant factor 10 %
+//! smaller: its distance from `sph` is how far the reference itself moves under a change of
+//! time step that no one would call a different model, the floor under the mixed runs' figures.
 
 use std::path::Path;
 use std::time::Instant;
@@ -47,9 +51,10 @@ struct Side {
 }
 
 impl Side {
-    fn new(path: &Path, mode: Mode, fixed_band: bool) -> Side {
+    fn new(path: &Path, mode: Mode, fixed_band: bool, cfl_scale: f32) -> Side {
         let mut scene = Scene::load(path).unwrap_or_else(|e| panic!("{e}"));
         scene.spec.mode = mode;
+        scene.spec.time.cfl *= cfl_scale;
         if fixed_band {
             if let Some(m) = scene.spec.mixed.as_mut() {
                 m.follow = None;
@@ -140,8 +145,8 @@ fn main() {
     // beside it (unless `--follow-only`), so both are measured against sph under the same load.
     let follow_only = std::env::args().any(|a| a == "--follow-only");
     let mut sides = vec![
-        ("sph", Side::new(&path, Mode::Sph, false)),
-        ("mixed", Side::new(&path, Mode::Mixed, false)),
+        ("sph", Side::new(&path, Mode::Sph, false, 1.0)),
+        ("mixed", Side::new(&path, Mode::Mixed, false, 1.0)),
     ];
     let follows = sides[1]
         .1
@@ -151,8 +156,11 @@ fn main() {
     if follows {
         sides[1].0 = "follow";
         if !follow_only {
-            sides.push(("fixed", Side::new(&path, Mode::Mixed, true)));
+            sides.push(("fixed", Side::new(&path, Mode::Mixed, true, 1.0)));
         }
+    }
+    if std::env::args().any(|a| a == "--spread") {
+        sides.push(("sph_dt", Side::new(&path, Mode::Sph, false, 0.9)));
     }
     let counts = sides[1].1.world.class_counts();
     println!(
