@@ -551,7 +551,7 @@ impl World {
                 grid(
                     Stage::Markers,
                     "coupling: MIXB and MAC moved by the grid",
-                    12,
+                    0,
                 ),
                 grid(
                     Stage::MixPressureDensity,
