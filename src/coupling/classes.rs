@@ -64,7 +64,7 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
                 1
             })
             .sum();
-    build_lists(&p.class, c);
+    build_lists(&p.class, &mut c.mix, &mut c.markers, &mut c.list_starts);
     c.transitions = changed;
     changed
 }
@@ -73,31 +73,36 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
 const LIST_CHUNK: usize = 8192;
 
 /// This step's class lists, in index order: `mix` (MIXA and MIXB) and `markers` (MIXB and MAC).
-/// Two parallel passes: count per chunk, then each chunk fills its own range of the lists.
-fn build_lists(class: &[ParticleClass], c: &mut Coupling) {
+/// Two parallel passes: count per chunk (into `starts`, reused), then each chunk fills its own
+/// range of the lists.
+fn build_lists(
+    class: &[ParticleClass],
+    mix: &mut Vec<u32>,
+    markers: &mut Vec<u32>,
+    starts: &mut Vec<[usize; 2]>,
+) {
     let is_mix = |k: &ParticleClass| matches!(k, ParticleClass::MixA | ParticleClass::MixB);
     let is_marker = |k: &ParticleClass| matches!(k, ParticleClass::MixB | ParticleClass::Mac);
-    c.list_starts.clear();
-    c.list_starts
-        .par_extend(class.par_chunks(LIST_CHUNK).map(|chunk| {
-            let mix = chunk.iter().filter(|k| is_mix(k)).count();
-            let markers = chunk.iter().filter(|k| is_marker(k)).count();
-            [mix, markers]
-        }));
+    starts.clear();
+    starts.par_extend(class.par_chunks(LIST_CHUNK).map(|chunk| {
+        let mix = chunk.iter().filter(|k| is_mix(k)).count();
+        let markers = chunk.iter().filter(|k| is_marker(k)).count();
+        [mix, markers]
+    }));
     // Counts to starting offsets.
     let mut total = [0usize; 2];
-    for s in c.list_starts.iter_mut() {
+    for s in starts.iter_mut() {
         let count = *s;
         *s = total;
         total = [total[0] + count[0], total[1] + count[1]];
     }
-    c.mix.resize(total[0], 0);
-    c.markers.resize(total[1], 0);
-    let mix = DisjointWrites::new(&mut c.mix);
-    let markers = DisjointWrites::new(&mut c.markers);
+    mix.resize(total[0], 0);
+    markers.resize(total[1], 0);
+    let mix = DisjointWrites::new(mix);
+    let markers = DisjointWrites::new(markers);
     class
         .par_chunks(LIST_CHUNK)
-        .zip(c.list_starts.par_iter())
+        .zip(starts.par_iter())
         .enumerate()
         .for_each(|(b, (chunk, &[mut m, mut k]))| {
             for (j, cl) in chunk.iter().enumerate() {
@@ -114,4 +119,42 @@ fn build_lists(class: &[ParticleClass], c: &mut Coupling) {
                 }
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The parallel build gives the lists a plain filter gives, in index order, across chunk
+    /// boundaries and for a partly filled last chunk.
+    #[test]
+    fn parallel_class_lists_match_a_serial_filter() {
+        let kinds = [
+            ParticleClass::Sph,
+            ParticleClass::MixA,
+            ParticleClass::MixB,
+            ParticleClass::Mac,
+        ];
+        // A deterministic scramble of the classes, 3.5 chunks long.
+        let n = LIST_CHUNK * 7 / 2;
+        let class: Vec<ParticleClass> = (0..n)
+            .map(|i| kinds[(i.wrapping_mul(2654435761) >> 7) % 4])
+            .collect();
+        let (mut mix, mut markers, mut starts) = (vec![7; 3], Vec::new(), Vec::new());
+        for _ in 0..2 {
+            // The second round reuses the buffers, as a run does from step to step.
+            build_lists(&class, &mut mix, &mut markers, &mut starts);
+            let want = |f: fn(&ParticleClass) -> bool| -> Vec<u32> {
+                (0..n as u32).filter(|&i| f(&class[i as usize])).collect()
+            };
+            assert_eq!(
+                mix,
+                want(|k| matches!(k, ParticleClass::MixA | ParticleClass::MixB))
+            );
+            assert_eq!(
+                markers,
+                want(|k| matches!(k, ParticleClass::MixB | ParticleClass::Mac))
+            );
+        }
+    }
 }
