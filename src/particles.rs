@@ -1,6 +1,8 @@
 //! Flat structure-of-arrays particle storage shared by the SPH solver, the MAC markers and
 //! the coupling. One index per particle; every array has the same length.
 
+use std::marker::PhantomData;
+
 use glam::Vec3;
 
 /// Which solver moves a particle (figure 3 of the paper, from the surface down).
@@ -134,33 +136,37 @@ pub struct PermuteScratch {
 
 /// Writes from a parallel loop into elements of one slice that no two iterations share: a
 /// particle array written through a list that holds each particle index once (the class lists,
-/// the neighbour grid's order). Indices are bounds-checked; that no two iterations write the
-/// same element is the caller's promise.
-pub(crate) struct DisjointWrites<T> {
+/// the neighbour grid's order). It holds the slice's mutable borrow for its lifetime, indices
+/// are bounds-checked, and that no two iterations write the same element is the caller's promise.
+pub(crate) struct DisjointWrites<'a, T> {
     ptr: *mut T,
     len: usize,
+    _slice: PhantomData<&'a mut [T]>,
 }
 
-impl<T> DisjointWrites<T> {
-    pub(crate) fn new(slice: &mut [T]) -> Self {
+impl<'a, T> DisjointWrites<'a, T> {
+    pub(crate) fn new(slice: &'a mut [T]) -> Self {
         Self {
             ptr: slice.as_mut_ptr(),
             len: slice.len(),
+            _slice: PhantomData,
         }
     }
 
     /// The element at `k`.
     ///
     /// # Safety
-    /// No other iteration of the loop touches element `k`, and the slice outlives the loop.
+    /// No other iteration of the loop touches element `k` while the reference lives.
     #[inline(always)]
     #[allow(clippy::mut_from_ref)]
     pub(crate) unsafe fn at(&self, k: usize) -> &mut T {
         assert!(k < self.len, "index {k} out of {} elements", self.len);
-        &mut *self.ptr.add(k)
+        // SAFETY: in bounds (checked); exclusive by the caller's promise.
+        unsafe { &mut *self.ptr.add(k) }
     }
 }
 
-// SAFETY: the writes through it are disjoint by the promise of `at`.
-unsafe impl<T: Send> Sync for DisjointWrites<T> {}
-unsafe impl<T: Send> Send for DisjointWrites<T> {}
+// SAFETY: the slice is borrowed mutably for `'a`, and the writes through it are disjoint by the
+// promise of `at`.
+unsafe impl<T: Send> Sync for DisjointWrites<'_, T> {}
+unsafe impl<T: Send> Send for DisjointWrites<'_, T> {}
