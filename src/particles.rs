@@ -136,8 +136,9 @@ pub struct PermuteScratch {
 
 /// Writes from a parallel loop into elements of one slice that no two iterations share: a
 /// particle array written through a list that holds each particle index once (the class lists,
-/// the neighbour grid's order). It holds the slice's mutable borrow for its lifetime, indices
-/// are bounds-checked, and that no two iterations write the same element is the caller's promise.
+/// the neighbour grid's order). It holds the slice's mutable borrow for its lifetime; that each
+/// index is in bounds and written by one iteration only is the caller's promise (checked in debug
+/// builds for the bound), so the hot loops that use it carry no panic.
 pub(crate) struct DisjointWrites<'a, T> {
     ptr: *mut T,
     len: usize,
@@ -156,12 +157,13 @@ impl<'a, T> DisjointWrites<'a, T> {
     /// The element at `k`.
     ///
     /// # Safety
-    /// No other iteration of the loop touches element `k` while the reference lives.
+    /// `k` is in bounds, and no other iteration of the loop touches element `k` while the
+    /// reference lives.
     #[inline(always)]
     #[allow(clippy::mut_from_ref)]
     pub(crate) unsafe fn at(&self, k: usize) -> &mut T {
-        assert!(k < self.len, "index {k} out of {} elements", self.len);
-        // SAFETY: in bounds (checked); exclusive by the caller's promise.
+        debug_assert!(k < self.len, "index {k} out of {} elements", self.len);
+        // SAFETY: in bounds and exclusive by the caller's promise.
         unsafe { &mut *self.ptr.add(k) }
     }
 }

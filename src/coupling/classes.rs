@@ -108,7 +108,8 @@ fn build_lists(
             for (j, cl) in chunk.iter().enumerate() {
                 let i = (b * LIST_CHUNK + j) as u32;
                 // SAFETY: chunk `b` writes only its own ranges of the lists, from its starting
-                // offsets up to the next chunk's.
+                // offsets up to the next chunk's (the last chunk's up to the totals the lists
+                // were sized to): in bounds and disjoint.
                 if is_mix(cl) {
                     unsafe { *mix.at(m) = i };
                     m += 1;

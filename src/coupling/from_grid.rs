@@ -63,7 +63,8 @@ pub fn mixb_and_mac_part(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, dt
                 *beta = band.beta(x[i]);
             } else {
                 *beta = 0.0;
-                // SAFETY: the mix list holds each particle once.
+                // SAFETY: the mix list holds each particle once; `i` is in bounds (indexing `class`,
+                // as long as every particle array, checked it).
                 unsafe {
                     *v.at(i) = u1;
                     *v_half.at(i) = 0.5 * (u0 + u1);
@@ -89,7 +90,8 @@ pub fn blend(c: &Coupling, p: &mut Particles, dt: f32) {
             if class[i] != ParticleClass::MixA {
                 return;
             }
-            // SAFETY: the mix list holds each particle once.
+            // SAFETY: the mix list holds each particle once; `i` is in bounds (indexing `class`,
+            // as long as every particle array, checked it).
             let (x_i, vh_i) = unsafe { (x.at(i), v_half.at(i)) };
             let v_sph = *vh_i;
             let v = (1.0 - beta) * v_sph + beta * u1;
@@ -113,7 +115,8 @@ pub fn mixb_pressure_density(c: &Coupling, p: &mut Particles, grid: &MacGrid, ta
         let i = i as usize;
         if class[i] == ParticleClass::MixB {
             let pg = grid_pressure(grid, &t, x[i]);
-            // SAFETY: the mix list holds each particle once.
+            // SAFETY: the mix list holds each particle once; `i` is in bounds (indexing `class`,
+            // as long as every particle array, checked it).
             unsafe {
                 *pr.at(i) = pg;
                 *rho.at(i) = t.density(pg);

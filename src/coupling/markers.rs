@@ -34,7 +34,8 @@ pub fn advect(c: &Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step: u6
     let a_out = DisjointWrites::new(&mut p.a);
     c.markers.par_iter().with_min_len(1024).for_each(|&i| {
         let i = i as usize;
-        // SAFETY (all `at(i)` below): the marker list holds each particle once.
+        // SAFETY (all `at(i)` below): the marker list holds each particle once; `i` is in bounds
+        // (indexing `class`, as long as every particle array, checked it).
         let lag_i = unsafe { lag.at(i) };
         let mixb = class[i] == ParticleClass::MixB;
         if !mixb && id[i] as u64 % MARKER_CADENCE != turn {

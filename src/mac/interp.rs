@@ -51,8 +51,10 @@ impl MacGrid {
     #[inline]
     fn trilinear(&self, field: &[f64], f: DVec3) -> f64 {
         let n = self.n;
-        assert_eq!(field.len(), self.kind.len(), "not a cell-sized field");
-        // SAFETY: a cell-sized field (checked), the grid's strides, `axis_cell` indices.
+        debug_assert_eq!(field.len(), self.kind.len(), "not a cell-sized field");
+        // SAFETY: the callers pass `self.p` or `self.vel[a]`, allocated cell-sized with the grid
+        // and only ever lent out as slices (never resized); the grid's strides; `axis_cell`
+        // indices.
         unsafe {
             trilinear_cells(
                 field,
