@@ -3,7 +3,7 @@
 
 use glam::{DVec3, Vec3};
 use macsph::geometry::Aabb;
-use macsph::mac::{CellKind, MacGrid, MacParams, PoissonSolver};
+use macsph::mac::{CellKind, MacGrid, MacParams, PoissonSolver, Prescription};
 
 const G: f64 = 9.81;
 
@@ -142,4 +142,63 @@ fn interface_velocity_is_imposed_and_pressure_level_follows() {
         "level off by {}",
         sum / (n * n) as f64
     );
+}
+
+/// The interface faces take the normal velocity the prescription gives for them, not the cell
+/// centre's: on the lower faces of the top row (less the mean over all interface faces), and on
+/// the side faces of a column whose top has been lowered, where the cell beside is fluid.
+#[test]
+fn interface_faces_take_the_face_velocity_not_the_centre_velocity() {
+    let n = 8;
+    let mut g = tank(n, PoissonSolver::Mgpcg);
+    let row = n - 1;
+    // Column (4, 4) is prescribed one row lower: its cell at row − 1 has fluid on four sides.
+    g.set_column_top(4, 4, row - 1);
+    let cells = g.prescribed_cells();
+    let centre = DVec3::new(0.3, -0.7, 0.2);
+    // Each face's own value, distinct from the centre's and from every other face's.
+    let face_value = |[i, j, k]: [usize; 3], axis: usize, upper: bool| {
+        0.01 * (i + 10 * j + 100 * k) as f64 + 0.001 * axis as f64 + if upper { 0.5 } else { 0.0 }
+    };
+    for &c in &cells {
+        let mut value = Prescription::uniform(centre, 0.0);
+        for a in 0..3 {
+            value.lower[a] = face_value(c, a, false);
+            value.upper[a] = face_value(c, a, true);
+        }
+        g.set_prescribed(c[0], c[1], c[2], value);
+    }
+    g.step(0.001, DVec3::new(0.0, -G, 0.0));
+    // Every interface face, with the value it was given and its outward sign.
+    let mut faces = Vec::new();
+    for &[i, j, k] in &cells {
+        for a in 0..3 {
+            let mut below = [i, j, k];
+            below[a] -= 1;
+            if g.cell_kind(below[0], below[1], below[2]) == CellKind::Fluid {
+                let at = g.index(below[0], below[1], below[2]);
+                faces.push((a, at, face_value([i, j, k], a, false), 1.0));
+            }
+            let mut above = [i, j, k];
+            above[a] += 1;
+            if g.cell_kind(above[0], above[1], above[2]) == CellKind::Fluid {
+                faces.push((a, g.index(i, j, k), face_value([i, j, k], a, true), -1.0));
+            }
+        }
+    }
+    let sides = faces.iter().filter(|f| f.0 != 1).count();
+    assert_eq!(
+        sides, 4,
+        "the lowered column's cell has four fluid neighbours beside it"
+    );
+    let mean = faces.iter().map(|f| f.2 * f.3).sum::<f64>() / faces.len() as f64;
+    for &(a, at, given, sign) in &faces {
+        let face = g.velocity(a)[at];
+        let want = given - sign * mean;
+        assert!(
+            (face - want).abs() < 1e-12,
+            "axis {a} face {at}: {face}, want {want} (the centre's would be {})",
+            centre[a] - sign * mean
+        );
+    }
 }

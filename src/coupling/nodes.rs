@@ -1,8 +1,14 @@
 //! Grid ← particles (eq. 9): the fixed nodes of the shortened mesh's prescribed cells take
 //! `u, v, w, p` by SPH interpolation; the grid averages the velocities onto its staggered faces
-//! (the faces between its fluid and the prescribed cells are its interface condition) and sets
-//! the level of its pressure from theirs (see the module [`super`] on why not a Dirichlet value).
-//! SPH carries `p`, the grid `p/ρ0`.
+//! and sets the level of its pressure from theirs (see the module [`super`] on why not a
+//! Dirichlet value). SPH carries `p`, the grid `p/ρ0`.
+//!
+//! The faces between the grid's fluid and a node's cell are the grid's interface condition:
+//! there the grid takes the normal velocity SPH interpolates at the face's own centre, half a
+//! cell from the node (the staggered position itself, not the node's value). Under an impact the
+//! vertical velocity changes by about 40 % over that half cell; taken at the node, it was imposed
+//! too fast on the faces below, and the drop's crater went about 10 mm deeper than pure SPH's
+//! (`tests/mixed_interface.rs` pins where the interface velocity is taken).
 //!
 //! The nodes are the centres of a column's prescribed cells from its node row up to the layout's
 //! row `j` (one row when the band is flat at `l`; down to `j − max_drop` when it follows the
@@ -16,7 +22,7 @@ use glam::{DVec3, IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
 use super::band::Band;
-use crate::mac::{CellKind, MacGrid};
+use crate::mac::{CellKind, MacGrid, Prescription};
 use crate::particles::Particles;
 use crate::sph::boundary::Boundary;
 use crate::sph::grid::{CellLayout, NeighbourGrid};
@@ -48,10 +54,16 @@ pub struct Nodes {
     nx: usize,
     /// Per node: its cell is prescribed now (the column's node row is at or under it).
     pub active: Vec<bool>,
+    /// Per active node: its faces that border a fluid cell (the interface), bit `2a` for the
+    /// lower face along axis `a`, bit `2a + 1` for the upper one.
+    pub exposed: Vec<u8>,
     /// Per column: row `j + 1`'s cell, when it is prescribed (not an obstacle).
     above: Vec<Option<[usize; 3]>>,
-    /// Per node: interpolated velocity (m/s) and kinematic pressure `p/ρ0` (m²/s²).
-    pub values: Vec<(DVec3, f64)>,
+    /// Per node: interpolated velocity (m/s) and kinematic pressure `p/ρ0` (m²/s²) at the
+    /// centre, and the normal velocities at its exposed faces' centres.
+    pub values: Vec<Prescription>,
+    /// The MAC cell edge, metres.
+    cell: f32,
     /// Per node: the liquid fraction `φ_q = Σ V_j W_qj` over the SPH-treated particles plus the
     /// walls' share (1 in the bulk, also next to a wall; below 1 where the surface comes near).
     pub fraction: Vec<f32>,
@@ -118,13 +130,15 @@ impl Nodes {
             row: lay.row,
             nx,
             active: vec![false; n],
+            exposed: vec![0; n],
             above,
-            values: vec![(DVec3::ZERO, 0.0); n],
+            values: vec![Prescription::uniform(DVec3::ZERO, 0.0); n],
+            cell: grid.cell_size() as f32,
             fraction: vec![1.0; n],
             wall_fraction,
             started: false,
         };
-        me.set_active(band);
+        me.set_active(band, grid);
         me
     }
 
@@ -150,13 +164,53 @@ impl Nodes {
         self.started
     }
 
-    fn set_active(&mut self, band: &Band) {
+    /// Which nodes are prescribed under the band's present rows, and which of their faces
+    /// border the grid's fluid (the grid's cells already flagged for those rows).
+    fn set_active(&mut self, band: &Band, grid: &MacGrid) {
         let (nx, _) = band.columns();
         for (q, nd) in self.nodes.iter().enumerate() {
             let (i, k) = (nd.cell[0] - 1, nd.cell[2] - 1);
             debug_assert_eq!(i + nx * k, q / self.per_column);
+            let was = (self.active[q], self.exposed[q]);
             self.active[q] = !nd.solid && nd.cell[1] >= band.node_row(i, k);
+            self.exposed[q] = 0;
+            if self.active[q] {
+                for a in 0..3 {
+                    let mut c = nd.cell;
+                    c[a] -= 1;
+                    if grid.cell_kind(c[0], c[1], c[2]) == CellKind::Fluid {
+                        self.exposed[q] |= 1 << (2 * a);
+                    }
+                    c[a] += 2;
+                    if grid.cell_kind(c[0], c[1], c[2]) == CellKind::Fluid {
+                        self.exposed[q] |= 1 << (2 * a + 1);
+                    }
+                }
+                // A face a neighbour column's rise has just exposed starts from the node's
+                // centre velocity (a node that has just become active starts from the grid's).
+                if was.0 {
+                    let fresh = self.exposed[q] & !was.1;
+                    let v = &mut self.values[q];
+                    for a in 0..3 {
+                        if fresh & (1 << (2 * a)) != 0 {
+                            v.lower[a] = v.vel[a];
+                        }
+                        if fresh & (1 << (2 * a + 1)) != 0 {
+                            v.upper[a] = v.vel[a];
+                        }
+                    }
+                }
+            }
         }
+    }
+
+    /// The centre of face `bit` (as in [`Nodes::exposed`]) of a node centred at `x`.
+    #[inline]
+    fn face_point(&self, x: Vec3, bit: usize) -> Vec3 {
+        let mut f = x;
+        let half = 0.5 * self.cell;
+        f[bit / 2] += if bit % 2 == 0 { -half } else { half };
+        f
     }
 
     /// After [`Band::update`] moved some columns: the nodes whose cells become prescribed start
@@ -173,24 +227,34 @@ impl Nodes {
             for j in from..=self.row {
                 let q = self.index(i, k, j);
                 if !self.active[q] && !self.nodes[q].solid {
-                    let x = self.nodes[q].x.as_dvec3();
-                    self.values[q] = (grid.velocity_at(x), grid.pressure_at(x));
+                    let x = self.nodes[q].x;
+                    let mut value = Prescription::uniform(
+                        grid.velocity_at(x.as_dvec3()),
+                        grid.pressure_at(x.as_dvec3()),
+                    );
+                    for a in 0..3 {
+                        value.lower[a] = grid.velocity_at(self.face_point(x, 2 * a).as_dvec3())[a];
+                        value.upper[a] =
+                            grid.velocity_at(self.face_point(x, 2 * a + 1).as_dvec3())[a];
+                    }
+                    self.values[q] = value;
                 }
             }
             grid.set_column_top(i + 1, k + 1, from);
         }
-        self.set_active(band);
+        self.set_active(band, grid);
     }
 
     /// Eq. 9, Shepard-normalised: `A_q = Σ V_j A_j W_qj / Σ V_j W_qj` over the SPH-treated
-    /// particles within `2h` (`V_j = m_j/ρ_j`), for `A ∈ {u, v, w, p/ρ0}`; then the values go to
-    /// the grid's prescribed cells.
+    /// particles within `2h` (`V_j = m_j/ρ_j`), for `A ∈ {u, v, w, p/ρ0}` at the node, and for the
+    /// normal velocity at the centre of each exposed face; then the values go to the grid's
+    /// prescribed cells.
     ///
     /// Where a wave or a crater brings the surface near a node, few particles are left in its
     /// support and their average is no longer the liquid's state there (on the coarse drop, one
     /// splash particle's 2 m/s became the interface velocity and pumped energy into the bulk).
-    /// So a node's new value is `φ·A_q + (1 − φ)·A_q^old` with `φ` its liquid fraction (clamped
-    /// to 1): a covered node takes the SPH value, an exposed one keeps its last value until
+    /// So a node's new values are `φ·A_q + (1 − φ)·A_q^old` with `φ` its liquid fraction (clamped
+    /// to 1): a covered node takes the SPH values, an exposed one keeps its last values until
     /// liquid returns.
     pub fn update(
         &mut self,
@@ -204,52 +268,108 @@ impl Nodes {
         let k = *kernel;
         let inv_rho0 = 1.0 / rho0;
         let started = self.started;
-        self.nodes
-            .par_iter()
-            .zip(self.values.par_iter_mut().zip(self.fraction.par_iter_mut()))
-            .zip(self.wall_fraction.par_iter().zip(self.active.par_iter()))
+        let mut values = std::mem::take(&mut self.values);
+        let mut fraction = std::mem::take(&mut self.fraction);
+        let me = &*self;
+        // One neighbour's weight at a point, if it is SPH-treated and within the support.
+        let weight = |j: usize, x: Vec3A| -> Option<f32> {
+            let r2 = (x - Vec3A::from(p.x[j])).length_squared();
+            (r2 < k.support2).then(|| p.mass[j] / p.rho[j] * k.w(r2.sqrt()))
+        };
+        values
+            .par_iter_mut()
+            .zip(fraction.par_iter_mut())
+            .enumerate()
             .with_min_len(16)
-            .for_each(|((node, (val, frac)), (&wall, &active))| {
-                if !active {
+            .for_each(|(q, (val, frac))| {
+                if !me.active[q] {
                     return;
                 }
+                let node = &me.nodes[q];
                 let xq = Vec3A::from(node.x);
+                // The exposed faces: centre, SPH cell, and sums of weight and normal velocity.
+                let mut faces = [(0usize, Vec3A::ZERO, IVec3::ZERO, 0.0f32, 0.0f32); 6];
+                let mut nf = 0;
+                for bit in 0..6 {
+                    if me.exposed[q] & (1 << bit) != 0 {
+                        let x = me.face_point(node.x, bit);
+                        faces[nf] = (bit, Vec3A::from(x), sph_grid.layout.coords(x), 0.0, 0.0);
+                        nf += 1;
+                    }
+                }
+                let faces = &mut faces[..nf];
                 let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
+                // The node's 27 SPH cells serve the faces in its own SPH cell too.
                 sph_grid.runs_around(node.coords, |run| {
                     for &j in &sph_grid.sorted[run] {
                         let j = j as usize;
                         if !p.class[j].is_sph_treated() {
                             continue;
                         }
-                        let r2 = (xq - Vec3A::from(p.x[j])).length_squared();
-                        if r2 >= k.support2 {
-                            continue;
+                        for f in faces.iter_mut().filter(|f| f.2 == node.coords) {
+                            if let Some(w) = weight(j, f.1) {
+                                f.3 += w;
+                                f.4 += p.v[j][f.0 / 2] * w;
+                            }
                         }
-                        let w = p.mass[j] / p.rho[j] * k.w(r2.sqrt());
-                        sw += w;
-                        sv += Vec3A::from(p.v[j]) * w;
-                        sp += p.p[j] * w;
+                        if let Some(w) = weight(j, xq) {
+                            sw += w;
+                            sv += Vec3A::from(p.v[j]) * w;
+                            sp += p.p[j] * w;
+                        }
                     }
                 });
-                let phi = (sw + wall).min(1.0);
-                *frac = sw + wall;
+                for f in faces.iter_mut().filter(|f| f.2 != node.coords) {
+                    sph_grid.runs_around(f.2, |run| {
+                        for &j in &sph_grid.sorted[run] {
+                            let j = j as usize;
+                            if !p.class[j].is_sph_treated() {
+                                continue;
+                            }
+                            if let Some(w) = weight(j, f.1) {
+                                f.3 += w;
+                                f.4 += p.v[j][f.0 / 2] * w;
+                            }
+                        }
+                    });
+                }
+                let phi = (sw + me.wall_fraction[q]).min(1.0);
+                *frac = sw + me.wall_fraction[q];
+                let w = if started { phi as f64 } else { 1.0 };
+                let blend = |old: f64, new: f64| old + (new - old) * w;
                 if sw > 0.0 {
-                    let new = (Vec3::from(sv / sw).as_dvec3(), (sp / sw * inv_rho0) as f64);
-                    let w = if started { phi as f64 } else { 1.0 };
-                    *val = (val.0 + (new.0 - val.0) * w, val.1 + (new.1 - val.1) * w);
+                    let v = Vec3::from(sv / sw).as_dvec3();
+                    val.vel = DVec3::new(
+                        blend(val.vel.x, v.x),
+                        blend(val.vel.y, v.y),
+                        blend(val.vel.z, v.z),
+                    );
+                    val.p = blend(val.p, (sp / sw * inv_rho0) as f64);
+                }
+                for &(bit, _, _, swf, svf) in faces.iter() {
+                    if swf > 0.0 {
+                        let side = if bit % 2 == 0 {
+                            &mut val.lower
+                        } else {
+                            &mut val.upper
+                        };
+                        side[bit / 2] = blend(side[bit / 2], (svf / swf) as f64);
+                    }
                 }
             });
+        self.values = values;
+        self.fraction = fraction;
         self.started = true;
         let step_up = body_accel.y * grid.cell_size();
-        for (q, (node, &(v, pk))) in self.nodes.iter().zip(&self.values).enumerate() {
+        for (q, (node, value)) in self.nodes.iter().zip(&self.values).enumerate() {
             if !self.active[q] {
                 continue;
             }
             let [i, j, kk] = node.cell;
-            grid.set_prescribed_cell(i, j, kk, v, pk);
+            grid.set_prescribed(i, j, kk, *value);
             if j == self.row {
                 if let Some([i, j, kk]) = self.above[q / self.per_column] {
-                    grid.set_prescribed_cell(i, j, kk, v, pk + step_up);
+                    grid.set_prescribed_cell(i, j, kk, value.vel, value.p + step_up);
                 }
             }
         }

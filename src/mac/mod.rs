@@ -135,12 +135,39 @@ pub struct MacStepStats {
     pub time_projection: f64,
 }
 
-/// A prescribed cell and its given values (cell-centre velocity, kinematic pressure).
+/// What a prescribed cell gives the grid ([`MacGrid::set_prescribed`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prescription {
+    /// Velocity at the cell's centre, m/s. A face between two prescribed cells takes the average
+    /// of theirs.
+    pub vel: DVec3,
+    /// Kinematic pressure `p/ρ` at the centre, m²/s².
+    pub p: f64,
+    /// Under a velocity interface ([`MacGrid::set_velocity_interface`]): component `a` is the
+    /// normal velocity on the cell's lower face along axis `a` (its −x, −y, −z faces), m/s, used
+    /// where the cell beyond that face is fluid.
+    pub lower: DVec3,
+    /// The same on the cell's upper faces (+x, +y, +z).
+    pub upper: DVec3,
+}
+
+impl Prescription {
+    /// Centre values only: every face of the cell takes the centre velocity.
+    pub fn uniform(vel: DVec3, p: f64) -> Self {
+        Self {
+            vel,
+            p,
+            lower: vel,
+            upper: vel,
+        }
+    }
+}
+
+/// A prescribed cell and its given values.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct PrescribedCell {
     pub n: usize,
-    pub vel: DVec3,
-    pub p: f64,
+    pub value: Prescription,
 }
 
 /// Ghost face refreshed for interpolation: mirror of the listed unknown/given faces.
@@ -545,7 +572,8 @@ impl MacGrid {
     /// normal velocity on a face between a fluid and a prescribed cell is an unknown.
     ///
     /// `true`: their velocity. A face between a fluid and a prescribed cell is given, with the
-    /// prescribed cell's velocity component, less the mean normal velocity over all such faces
+    /// prescribed cell's normal velocity on that face ([`Prescription::lower`] and
+    /// [`Prescription::upper`]), less the mean normal velocity over all such faces
     /// (so the net flux into the fluid is zero and the fluid stays divergence-free); the pressure
     /// equation is homogeneous Neumann there, as at a wall, so the fluid's pressure is defined up
     /// to a constant; that constant is set from the prescribed pressures: after the solve, the
@@ -572,19 +600,25 @@ impl MacGrid {
         self.prescribed.iter().map(|c| self.coords(c.n)).collect()
     }
 
-    /// Gives prescribed cell `(i, j, k)` its centre velocity (m/s) and kinematic pressure
-    /// (m²/s²) for the coming steps. The faces between two prescribed cells take the average of
-    /// the two cells' velocities (the paper's "averaged onto the staggered positions"). Panics if
-    /// the cell is not prescribed.
-    pub fn set_prescribed_cell(&mut self, i: usize, j: usize, k: usize, vel: DVec3, p: f64) {
+    /// Gives prescribed cell `(i, j, k)` its values for the coming steps: the centre velocity
+    /// and kinematic pressure, and under a velocity interface the normal velocity on each of its
+    /// faces that borders a fluid cell. Panics if the cell is not prescribed.
+    pub fn set_prescribed(&mut self, i: usize, j: usize, k: usize, value: Prescription) {
         self.ensure_topology();
         let n = self.index(i, j, k);
         let at = self
             .prescribed
             .binary_search_by_key(&n, |c| c.n)
             .unwrap_or_else(|_| panic!("cell ({i}, {j}, {k}) is not prescribed"));
-        self.prescribed[at].vel = vel;
-        self.prescribed[at].p = p;
+        self.prescribed[at].value = value;
+    }
+
+    /// Gives prescribed cell `(i, j, k)` its centre velocity (m/s) and kinematic pressure
+    /// (m²/s²), every face taking the centre velocity ([`Prescription::uniform`]). The faces
+    /// between two prescribed cells take the average of the two cells' velocities (the paper's
+    /// "averaged onto the staggered positions"). Panics if the cell is not prescribed.
+    pub fn set_prescribed_cell(&mut self, i: usize, j: usize, k: usize, vel: DVec3, p: f64) {
+        self.set_prescribed(i, j, k, Prescription::uniform(vel, p));
     }
 
     /// Sets every prescribed cell from `f(cell centre) = (velocity, kinematic pressure)`.
@@ -593,8 +627,7 @@ impl MacGrid {
         for at in 0..self.prescribed.len() {
             let [i, j, k] = self.coords(self.prescribed[at].n);
             let (v, p) = f(self.cell_center(i, j, k));
-            self.prescribed[at].vel = v;
-            self.prescribed[at].p = p;
+            self.prescribed[at].value = Prescription::uniform(v, p);
         }
     }
 
@@ -693,7 +726,7 @@ impl MacGrid {
     /// Writes the prescribed cells' pressure and their given faces' velocities into the fields.
     fn apply_prescribed(&mut self) {
         for c in &self.prescribed {
-            self.p[c.n] = c.p;
+            self.p[c.n] = c.value.p;
         }
         for a in 0..3 {
             let sa = self.s[a];
@@ -703,9 +736,9 @@ impl MacGrid {
                     let other = self
                         .prescribed
                         .binary_search_by_key(&(c.n + sa), |q| q.n)
-                        .map(|at| self.prescribed[at].vel[a])
-                        .unwrap_or(c.vel[a]);
-                    self.vel[a][c.n] = 0.5 * (c.vel[a] + other);
+                        .map(|at| self.prescribed[at].value.vel[a])
+                        .unwrap_or(c.value.vel[a]);
+                    self.vel[a][c.n] = 0.5 * (c.value.vel[a] + other);
                 }
             }
         }
@@ -756,7 +789,7 @@ impl MacGrid {
             for sa in s {
                 for nb in [c.n - sa, c.n + sa] {
                     if self.poisson.sys.diag[nb] != 0 {
-                        self.poisson.b[nb] += c.p;
+                        self.poisson.b[nb] += c.value.p;
                     }
                 }
             }
@@ -797,7 +830,7 @@ impl MacGrid {
             ),
         };
         for c in &self.prescribed {
-            self.p[c.n] = c.p;
+            self.p[c.n] = c.value.p;
         }
         if self.velocity_interface {
             self.level_pressure();
@@ -834,11 +867,11 @@ impl MacGrid {
         for c in pres {
             for (a, &sa) in s.iter().enumerate() {
                 if c.n >= sa && kind[c.n - sa] == CellKind::Fluid {
-                    flux += c.vel[a];
+                    flux += c.value.lower[a];
                     count += 1;
                 }
                 if c.n + sa < len && kind[c.n + sa] == CellKind::Fluid {
-                    flux -= c.vel[a];
+                    flux -= c.value.upper[a];
                     count += 1;
                 }
             }
@@ -848,10 +881,10 @@ impl MacGrid {
         for c in pres {
             for (a, &sa) in s.iter().enumerate() {
                 if c.n >= sa && kind[c.n - sa] == CellKind::Fluid {
-                    vel[a][c.n - sa] = c.vel[a] - mean;
+                    vel[a][c.n - sa] = c.value.lower[a] - mean;
                 }
                 if c.n + sa < len && kind[c.n + sa] == CellKind::Fluid {
-                    vel[a][c.n] = c.vel[a] + mean;
+                    vel[a][c.n] = c.value.upper[a] + mean;
                 }
             }
         }

@@ -112,8 +112,7 @@ impl MacGrid {
                     .map(|at| old[at])
                     .unwrap_or(PrescribedCell {
                         n,
-                        vel: glam::DVec3::ZERO,
-                        p: 0.0,
+                        value: super::Prescription::uniform(glam::DVec3::ZERO, 0.0),
                     });
                 list.push(keep);
             }
