@@ -10,8 +10,9 @@
 //!
 //! The interface condition. The paper gives the grid's top rows "velocities and pressure" from
 //! the SPH nodes. The grid here takes the *velocity* as its boundary condition on the faces
-//! between its fluid and the prescribed rows (the normal velocity of the interface, with its net
-//! flux removed) and the SPH pressure only as the level of its own pressure
+//! between its fluid and the prescribed rows (the normal velocity of the interface, interpolated
+//! at each face's centre, with its net flux removed) and the SPH pressure only as the level of
+//! its own pressure
 //! ([`MacGrid::set_velocity_interface`]); the band then receives the grid's pressure and velocity
 //! through the MIXB particles. The other reading, the SPH pressure as a Dirichlet value of the
 //! grid's pressure equation, was tried first and is unstable: on a deep tank at rest the grid

@@ -18,14 +18,14 @@
 //! the grid has given faces above row `j`) copies the velocity of the node below and its
 //! pressure less `g·h`: under a velocity interface none of its values reaches the fluid cells.
 
-use glam::{DVec3, IVec3, Vec3, Vec3A};
+use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
 use super::band::Band;
 use crate::mac::{CellKind, MacGrid, Prescription};
 use crate::particles::Particles;
 use crate::sph::boundary::Boundary;
-use crate::sph::grid::{CellLayout, NeighbourGrid};
+use crate::sph::grid::NeighbourGrid;
 use crate::sph::kernel::Kernel;
 
 /// One node: a cell of the grid that is prescribed while its column's node row is at or under it.
@@ -35,8 +35,6 @@ pub struct Node {
     pub cell: [usize; 3],
     /// Its centre, metres.
     pub x: Vec3,
-    /// The SPH neighbour-grid cell holding it (its 27 cells around are the candidates).
-    coords: IVec3,
     /// An obstacle's cell: never prescribed, never interpolated.
     solid: bool,
 }
@@ -74,12 +72,11 @@ pub struct Nodes {
 }
 
 impl Nodes {
-    /// Every cell of `grid` that `band` can make a node, located in the SPH cell layout, with the
-    /// walls' share of its liquid fraction; those of the band's present node rows active.
+    /// Every cell of `grid` that `band` can make a node, with the walls' share of its liquid
+    /// fraction; those of the band's present node rows active.
     pub fn new(
         grid: &mut MacGrid,
         band: &Band,
-        layout: &CellLayout,
         boundary: &Boundary,
         kernel: &Kernel,
         rho0: f32,
@@ -97,7 +94,6 @@ impl Nodes {
                     nodes.push(Node {
                         cell: [i, j, k],
                         x,
-                        coords: layout.coords(x),
                         solid: grid.cell_kind(i, j, k) == CellKind::Solid,
                     });
                 }
@@ -271,11 +267,8 @@ impl Nodes {
         let mut values = std::mem::take(&mut self.values);
         let mut fraction = std::mem::take(&mut self.fraction);
         let me = &*self;
-        // One neighbour's weight at a point, if it is SPH-treated and within the support.
-        let weight = |j: usize, x: Vec3A| -> Option<f32> {
-            let r2 = (x - Vec3A::from(p.x[j])).length_squared();
-            (r2 < k.support2).then(|| p.mass[j] / p.rho[j] * k.w(r2.sqrt()))
-        };
+        // A face centre lies half a cell from its node.
+        let reach2 = (k.support + 0.5 * self.cell).powi(2);
         values
             .par_iter_mut()
             .zip(fraction.par_iter_mut())
@@ -287,52 +280,51 @@ impl Nodes {
                 }
                 let node = &me.nodes[q];
                 let xq = Vec3A::from(node.x);
-                // The exposed faces: centre, SPH cell, and sums of weight and normal velocity.
-                let mut faces = [(0usize, Vec3A::ZERO, IVec3::ZERO, 0.0f32, 0.0f32); 6];
-                let mut nf = 0;
+                // The exposed faces, and the box of points within the support of the node or
+                // of one of them.
+                let mut faces = [FacePoint::default(); 6];
+                let (mut nf, mut lo, mut hi) = (0, node.x, node.x);
                 for bit in 0..6 {
                     if me.exposed[q] & (1 << bit) != 0 {
                         let x = me.face_point(node.x, bit);
-                        faces[nf] = (bit, Vec3A::from(x), sph_grid.layout.coords(x), 0.0, 0.0);
+                        (lo, hi) = (lo.min(x), hi.max(x));
+                        faces[nf] = FacePoint::new(bit, x);
                         nf += 1;
                     }
                 }
                 let faces = &mut faces[..nf];
                 let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
-                // The node's 27 SPH cells serve the faces in its own SPH cell too.
-                sph_grid.runs_around(node.coords, |run| {
+                // The SPH cells that meet that box (cells are as wide as the support, so two or
+                // three along each axis, not the 27 around the node).
+                let lo = sph_grid.layout.coords(lo - Vec3::splat(k.support));
+                let hi = sph_grid.layout.coords(hi + Vec3::splat(k.support));
+                sph_grid.runs_in(lo, hi, |run| {
                     for &j in &sph_grid.sorted[run] {
                         let j = j as usize;
                         if !p.class[j].is_sph_treated() {
                             continue;
                         }
-                        for f in faces.iter_mut().filter(|f| f.2 == node.coords) {
-                            if let Some(w) = weight(j, f.1) {
-                                f.3 += w;
-                                f.4 += p.v[j][f.0 / 2] * w;
+                        let xj = Vec3A::from(p.x[j]);
+                        let r2 = (xq - xj).length_squared();
+                        if r2 >= reach2 {
+                            continue; // beyond the node's and its faces' supports
+                        }
+                        let mut vol = None;
+                        let mut vol = || *vol.get_or_insert_with(|| p.mass[j] / p.rho[j]);
+                        for f in faces.iter_mut() {
+                            let rf2 = (f.x - xj).length_squared();
+                            if rf2 < k.support2 {
+                                f.add(vol() * k.w(rf2.sqrt()), p.v[j]);
                             }
                         }
-                        if let Some(w) = weight(j, xq) {
+                        if r2 < k.support2 {
+                            let w = vol() * k.w(r2.sqrt());
                             sw += w;
                             sv += Vec3A::from(p.v[j]) * w;
                             sp += p.p[j] * w;
                         }
                     }
                 });
-                for f in faces.iter_mut().filter(|f| f.2 != node.coords) {
-                    sph_grid.runs_around(f.2, |run| {
-                        for &j in &sph_grid.sorted[run] {
-                            let j = j as usize;
-                            if !p.class[j].is_sph_treated() {
-                                continue;
-                            }
-                            if let Some(w) = weight(j, f.1) {
-                                f.3 += w;
-                                f.4 += p.v[j][f.0 / 2] * w;
-                            }
-                        }
-                    });
-                }
                 let phi = (sw + me.wall_fraction[q]).min(1.0);
                 *frac = sw + me.wall_fraction[q];
                 let w = if started { phi as f64 } else { 1.0 };
@@ -346,14 +338,15 @@ impl Nodes {
                     );
                     val.p = blend(val.p, (sp / sw * inv_rho0) as f64);
                 }
-                for &(bit, _, _, swf, svf) in faces.iter() {
-                    if swf > 0.0 {
-                        let side = if bit % 2 == 0 {
+                for f in faces.iter() {
+                    if f.sw > 0.0 {
+                        let a = f.bit / 2;
+                        let side = if f.bit % 2 == 0 {
                             &mut val.lower
                         } else {
                             &mut val.upper
                         };
-                        side[bit / 2] = blend(side[bit / 2], (svf / swf) as f64);
+                        side[a] = blend(side[a], (f.sv / f.sw) as f64);
                     }
                 }
             });
@@ -373,5 +366,34 @@ impl Nodes {
                 }
             }
         }
+    }
+}
+
+/// An exposed face's centre and its interpolation sums (eq. 9 for the normal velocity).
+#[derive(Clone, Copy, Default)]
+struct FacePoint {
+    /// The face, as a bit of [`Nodes::exposed`]: axis `bit / 2`, the upper face when odd.
+    bit: usize,
+    x: Vec3A,
+    /// `Σ V_j W` and `Σ V_j (v_j·n) W` over its SPH-treated neighbours.
+    sw: f32,
+    sv: f32,
+}
+
+impl FacePoint {
+    fn new(bit: usize, x: Vec3) -> Self {
+        Self {
+            bit,
+            x: Vec3A::from(x),
+            sw: 0.0,
+            sv: 0.0,
+        }
+    }
+
+    /// A neighbour of weight `w` and velocity `v`.
+    #[inline(always)]
+    fn add(&mut self, w: f32, v: Vec3) {
+        self.sw += w;
+        self.sv += v[self.bit / 2] * w;
     }
 }

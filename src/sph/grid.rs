@@ -168,12 +168,22 @@ impl NeighbourGrid {
 
     /// The (at most nine) contiguous ranges of `sorted` that cover the 27 cells around `c`.
     #[inline(always)]
-    pub fn runs_around(&self, c: IVec3, mut f: impl FnMut(std::ops::Range<usize>)) {
+    pub fn runs_around(&self, c: IVec3, f: impl FnMut(std::ops::Range<usize>)) {
+        self.runs_in(c - IVec3::ONE, c + IVec3::ONE, f)
+    }
+
+    /// The contiguous ranges of `sorted` (one per row along x) that cover the cells from `lo` to
+    /// `hi`, both included, clipped to the grid.
+    #[inline(always)]
+    pub fn runs_in(&self, lo: IVec3, hi: IVec3, mut f: impl FnMut(std::ops::Range<usize>)) {
         let d = self.layout.dims;
-        let x0 = (c.x - 1).max(0);
-        let x1 = (c.x + 1).min(d.x - 1);
-        for z in (c.z - 1).max(0)..=(c.z + 1).min(d.z - 1) {
-            for y in (c.y - 1).max(0)..=(c.y + 1).min(d.y - 1) {
+        let x0 = lo.x.max(0);
+        let x1 = hi.x.min(d.x - 1);
+        if x0 > x1 {
+            return;
+        }
+        for z in lo.z.max(0)..=hi.z.min(d.z - 1) {
+            for y in lo.y.max(0)..=hi.y.min(d.y - 1) {
                 let row = (d.x * (y + d.y * z)) as usize;
                 let lo = self.cell_start[row + x0 as usize] as usize;
                 let hi = self.cell_start[row + x1 as usize + 1] as usize;
