@@ -11,10 +11,15 @@
 //! `j + 1` (rows counted from 1 at the floor). Rows `j` and `j + 1` are prescribed (eq. 9): the
 //! centres of row `j` are the fixed nodes that take `u, v, w, p` from SPH interpolation. The paper
 //! asks that every particle within `2h` of a node be SPH-treated (SPH or MIXA); here row `j` is
-//! the lowest row whose lower faces are at least `2h` above `l`. The grid takes the interface's
-//! normal velocity at those faces' centres, half a cell under the nodes ([`super::nodes`]), so
-//! the nodes and the faces see pure SPH particles only. The stricter choice keeps the MIXA
-//! particles, whose velocity is blended towards the grid's, out of the values the grid is given. With the nodes at `l` (MIXA in their support), the
+//! the lowest row whose centre is at least `2h` above `l`, so the nodes see pure SPH particles
+//! only. The stricter choice keeps the MIXA particles, whose velocity is blended towards the
+//! grid's, out of the values the grid is given. The grid takes the interface's normal velocity
+//! at the centres of row `j`'s lower faces, half a cell under the nodes ([`super::nodes`]); their
+//! supports may reach up to half a cell further down, into the top of MIXA, where the kernel's
+//! weights are smallest. Asking the faces too to be `2h` above `l` raises the mesh a row in some
+//! layouts: on the cubes (row 8 instead of 7) the nodes came 0.025 m nearer the surface, the band
+//! dropped 112 columns instead of 44 in the first 0.3 s, and the speed-up fell from 1.61× to
+//! 1.53×. With the nodes at `l` (MIXA in their support), the
 //! coarse drop (`tests/mixed_scenes.rs`) grew a jet in a corner column after 1 s: the grid took
 //! the column's upward velocity from the nodes, moved the MIXB particles under it up, the MIXA
 //! particles above were squeezed to 5× the hydrostatic pressure and pushed themselves off the
@@ -212,18 +217,17 @@ impl Layout {
                 ),
             );
         }
-        // Row j: the lowest whose lower faces are at least 2h above l, so that the kernels of
-        // its nodes and of its interface faces hold pure SPH particles only (see the module
-        // documentation). A face within 10⁻⁴ cell of 2h above l counts as there (rounding).
+        // Row j: the lowest whose centre is at least 2h above l, so that a node's kernel holds
+        // pure SPH particles only (see the module documentation).
         let rel = (limit + 2.0 * h - floor) as f64 / cell;
-        let row = ((rel - 1e-4).ceil().max(0.0) as usize + 1).max(2);
+        let row = ((rel + 0.5).ceil() as usize).max(2);
         let node = floor as f64 + (row as f64 - 0.5) * cell;
         if node + 2.0 * h as f64 > surface as f64 + 1e-6 {
             return fail(
                 field,
                 format!(
-                    "the mesh's nodes (row {row} at y = {node:.4} m, the lowest row whose lower \
-                     faces are 2h above the limit) need 2h = {} m of liquid above them for the SPH \
+                    "the mesh's nodes (row {row} at y = {node:.4} m, the lowest cell centres 2h \
+                     above the limit) need 2h = {} m of liquid above them for the SPH \
                      interpolation (eq. 9), but the surface is at {surface} m: lower the limit \
                      to at most {:.4} m (or use a smaller `mac.cell_size`)",
                     2.0 * h,
