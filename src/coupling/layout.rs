@@ -18,7 +18,7 @@
 //! supports may reach up to half a cell further down, into the top of MIXA, where the kernel's
 //! weights are smallest. Asking the faces too to be `2h` above `l` raises the mesh a row in some
 //! layouts: on the cubes (row 8 instead of 7) the nodes came 0.025 m nearer the surface, the band
-//! dropped 112 columns instead of 44 in the first 0.3 s, and the speed-up fell from 1.61× to
+//! dropped 112 columns instead of 56 in the first 0.3 s, and the speed-up fell from 1.58× to
 //! 1.53×. With the nodes at `l` (MIXA in their support), the
 //! coarse drop (`tests/mixed_scenes.rs`) grew a jet in a corner column after 1 s: the grid took
 //! the column's upward velocity from the nodes, moved the MIXB particles under it up, the MIXA
