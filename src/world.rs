@@ -335,7 +335,9 @@ impl World {
                 grid.set_prescribed_row(lay.row);
                 grid.set_velocity_interface(true);
                 let band = coupling::band::Band::new(lay);
-                let nodes = coupling::nodes::Nodes::new(&mut grid, &band, &boundary, &kernel, rho0);
+                let nodes = coupling::nodes::Nodes::new(
+                    &mut grid, &band, &layout, &boundary, &kernel, rho0,
+                );
                 (
                     Some(MacState::new(grid, body)),
                     Some(Coupling::new(band, nodes)),

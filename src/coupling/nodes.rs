@@ -13,19 +13,20 @@
 //! The nodes are the centres of a column's prescribed cells from its node row up to the layout's
 //! row `j` (one row when the band is flat at `l`; down to `j − max_drop` when it follows the
 //! surface, [`super::band`]). They never move: every cell that can be a node is made one at
-//! construction, its neighbour cells in the SPH grid found once; a node is interpolated while
-//! its cell is prescribed. They take no part in the SPH sums. Row `j + 1` (there only so that
+//! construction; a node is interpolated while its cell is prescribed, and its neighbour cells in
+//! the SPH grid (those that meet its and its interface faces' supports) are found when the band
+//! changes which of its faces border fluid, not every step. They take no part in the SPH sums. Row `j + 1` (there only so that
 //! the grid has given faces above row `j`) copies the velocity of the node below and its
 //! pressure less `g·h`: under a velocity interface none of its values reaches the fluid cells.
 
-use glam::{DVec3, Vec3, Vec3A};
+use glam::{DVec3, IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
 use super::band::Band;
 use crate::mac::{CellKind, MacGrid, Prescription};
 use crate::particles::Particles;
 use crate::sph::boundary::Boundary;
-use crate::sph::grid::NeighbourGrid;
+use crate::sph::grid::{CellLayout, NeighbourGrid};
 use crate::sph::kernel::Kernel;
 
 /// One node: a cell of the grid that is prescribed while its column's node row is at or under it.
@@ -60,6 +61,13 @@ pub struct Nodes {
     /// Per node: interpolated velocity (m/s) and kinematic pressure `p/ρ0` (m²/s²) at the
     /// centre, and the normal velocities at its exposed faces' centres.
     pub values: Vec<Prescription>,
+    /// Per active node: the first and last SPH cells that meet its support or one of its
+    /// exposed faces'.
+    cells: Vec<[IVec3; 2]>,
+    /// The SPH neighbour grid's cells (fixed for the run).
+    layout: CellLayout,
+    /// The kernel support `2h`, metres.
+    support: f32,
     /// The MAC cell edge, metres.
     cell: f32,
     /// Per node: the liquid fraction `φ_q = Σ V_j W_qj` over the SPH-treated particles plus the
@@ -73,10 +81,11 @@ pub struct Nodes {
 
 impl Nodes {
     /// Every cell of `grid` that `band` can make a node, with the walls' share of its liquid
-    /// fraction; those of the band's present node rows active.
+    /// fraction; those of the band's present node rows active, located in the SPH cell layout.
     pub fn new(
         grid: &mut MacGrid,
         band: &Band,
+        layout: &CellLayout,
         boundary: &Boundary,
         kernel: &Kernel,
         rho0: f32,
@@ -129,6 +138,9 @@ impl Nodes {
             exposed: vec![0; n],
             above,
             values: vec![Prescription::uniform(DVec3::ZERO, 0.0); n],
+            cells: vec![[IVec3::ZERO; 2]; n],
+            layout: *layout,
+            support: kernel.support,
             cell: grid.cell_size() as f32,
             fraction: vec![1.0; n],
             wall_fraction,
@@ -182,6 +194,18 @@ impl Nodes {
                         self.exposed[q] |= 1 << (2 * a + 1);
                     }
                 }
+                let (mut lo, mut hi) = (nd.x, nd.x);
+                for bit in 0..6 {
+                    if self.exposed[q] & (1 << bit) != 0 {
+                        let f = self.face_point(nd.x, bit);
+                        (lo, hi) = (lo.min(f), hi.max(f));
+                    }
+                }
+                let reach = Vec3::splat(self.support);
+                self.cells[q] = [
+                    self.layout.coords(lo - reach),
+                    self.layout.coords(hi + reach),
+                ];
                 // A face a neighbour column's rise has just exposed starts from the node's
                 // centre velocity (a node that has just become active starts from the grid's).
                 if was.0 {
@@ -266,6 +290,7 @@ impl Nodes {
         let started = self.started;
         let mut values = std::mem::take(&mut self.values);
         let mut fraction = std::mem::take(&mut self.fraction);
+        debug_assert_eq!(sph_grid.layout.dims, self.layout.dims);
         let me = &*self;
         // A face centre lies half a cell from its node.
         let reach2 = (k.support + 0.5 * self.cell).powi(2);
@@ -280,24 +305,18 @@ impl Nodes {
                 }
                 let node = &me.nodes[q];
                 let xq = Vec3A::from(node.x);
-                // The exposed faces, and the box of points within the support of the node or
-                // of one of them.
+                // The exposed faces.
                 let mut faces = [FacePoint::default(); 6];
-                let (mut nf, mut lo, mut hi) = (0, node.x, node.x);
+                let mut nf = 0;
                 for bit in 0..6 {
                     if me.exposed[q] & (1 << bit) != 0 {
-                        let x = me.face_point(node.x, bit);
-                        (lo, hi) = (lo.min(x), hi.max(x));
-                        faces[nf] = FacePoint::new(bit, x);
+                        faces[nf] = FacePoint::new(bit, me.face_point(node.x, bit));
                         nf += 1;
                     }
                 }
                 let faces = &mut faces[..nf];
                 let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
-                // The SPH cells that meet that box (cells are as wide as the support, so two or
-                // three along each axis, not the 27 around the node).
-                let lo = sph_grid.layout.coords(lo - Vec3::splat(k.support));
-                let hi = sph_grid.layout.coords(hi + Vec3::splat(k.support));
+                let [lo, hi] = me.cells[q];
                 sph_grid.runs_in(lo, hi, |run| {
                     for &j in &sph_grid.sorted[run] {
                         let j = j as usize;
