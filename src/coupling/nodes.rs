@@ -15,9 +15,10 @@
 //! surface, [`super::band`]). They never move: every cell that can be a node is made one at
 //! construction; a node is interpolated while its cell is prescribed, and its neighbour cells in
 //! the SPH grid (those that meet its and its interface faces' supports) are found when the band
-//! changes which of its faces border fluid, not every step. They take no part in the SPH sums. Row `j + 1` (there only so that
-//! the grid has given faces above row `j`) copies the velocity of the node below and its
-//! pressure less `g·h`: under a velocity interface none of its values reaches the fluid cells.
+//! changes which of its faces border fluid, not every step. They take no part in the SPH sums.
+//! Row `j + 1` (there only so that the grid has given faces above row `j`) copies the velocity
+//! of the node below and its pressure less `g·h`: under a velocity interface none of its values
+//! reaches the fluid cells.
 
 use glam::{DVec3, IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
@@ -328,16 +329,15 @@ impl Nodes {
                         if r2 >= reach2 {
                             continue; // beyond the node's and its faces' supports
                         }
-                        let mut vol = None;
-                        let mut vol = || *vol.get_or_insert_with(|| p.mass[j] / p.rho[j]);
+                        let vol = p.mass[j] / p.rho[j];
                         for f in faces.iter_mut() {
                             let rf2 = (f.x - xj).length_squared();
                             if rf2 < k.support2 {
-                                f.add(vol() * k.w(rf2.sqrt()), p.v[j]);
+                                f.add(vol * k.w(rf2.sqrt()), p.v[j]);
                             }
                         }
                         if r2 < k.support2 {
-                            let w = vol() * k.w(r2.sqrt());
+                            let w = vol * k.w(r2.sqrt());
                             sw += w;
                             sv += Vec3A::from(p.v[j]) * w;
                             sp += p.p[j] * w;
