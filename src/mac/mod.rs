@@ -210,6 +210,8 @@ pub struct MacGrid {
     pub(crate) fvel: [Vec<f64>; 3],
     pub(crate) p: Vec<f64>,
     pub(crate) prescribed: Vec<PrescribedCell>,
+    /// Per cell: its entry in `prescribed`, or `u32::MAX` (rebuilt with the topology).
+    pub(crate) prescribed_slot: Vec<u32>,
     pub(crate) ghost_faces: [Vec<GhostFace>; 3],
     pub(crate) ghost_cells: Vec<GhostCell>,
     pub(crate) poisson: Poisson,
@@ -322,6 +324,7 @@ impl MacGrid {
             fvel: [zeros(), zeros(), zeros()],
             p: zeros(),
             prescribed: Vec::new(),
+            prescribed_slot: Vec::new(),
             ghost_faces: [Vec::new(), Vec::new(), Vec::new()],
             ghost_cells: Vec::new(),
             poisson: Poisson::new(dims, s, len),
@@ -606,10 +609,10 @@ impl MacGrid {
     pub fn set_prescribed(&mut self, i: usize, j: usize, k: usize, value: Prescription) {
         self.ensure_topology();
         let n = self.index(i, j, k);
-        let at = self
-            .prescribed
-            .binary_search_by_key(&n, |c| c.n)
-            .unwrap_or_else(|_| panic!("cell ({i}, {j}, {k}) is not prescribed"));
+        let at = match self.prescribed_slot[n] {
+            u32::MAX => panic!("cell ({i}, {j}, {k}) is not prescribed"),
+            at => at as usize,
+        };
         self.prescribed[at].value = value;
     }
 

@@ -105,8 +105,11 @@ impl MacGrid {
     fn build_prescribed(&mut self) {
         let old = std::mem::take(&mut self.prescribed);
         let mut list = Vec::new();
+        self.prescribed_slot.clear();
+        self.prescribed_slot.resize(self.kind.len(), u32::MAX);
         for (n, &kind) in self.kind.iter().enumerate() {
             if kind == CellKind::Prescribed {
+                self.prescribed_slot[n] = list.len() as u32;
                 let keep = old
                     .binary_search_by_key(&n, |c| c.n)
                     .map(|at| old[at])
