@@ -11,7 +11,7 @@ use crate::particles::{DisjointWrites, ParticleClass, Particles};
 
 /// MAC markers are moved every this many steps, a fixed share of them (by stable id) each step,
 /// by the time since their last move; MIXB particles, SPH neighbours, every step.
-pub const MARKER_CADENCE: u64 = 4;
+pub const MARKER_CADENCE: u64 = 8;
 
 /// Move this step's markers through the grid's velocity field, second order in time: every MIXB
 /// particle by `dt` with its eq. 10 velocity, and the MAC markers whose turn it is
