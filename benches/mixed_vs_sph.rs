@@ -12,12 +12,17 @@
 //! With `--spread`, one more run, `sph_dt`, is pure SPH again with the Courant factor 10 %
 //! smaller: its distance from `sph` is how far the reference itself moves under a change of
 //! time step that no one would call a different model, the floor under the mixed runs' figures.
+//!
+//! `--sound C` runs every side with the speed of sound `C` m/s instead of the scene's, and the
+//! artificial viscosity's `α` scaled by the old speed over the new, so that its effective
+//! viscosity `α·h·c0/10` stays the same: a stiffer pure-SPH reference is closer to the
+//! incompressible liquid the grid models.
 
 use std::path::Path;
 use std::time::Instant;
 
 use macsph::metrics::gauge::Gauge;
-use macsph::scene::{GaugeSpec, Mode, Scene};
+use macsph::scene::{GaugeSpec, Mode, Scene, ViscositySpec};
 use macsph::world::World;
 
 /// Steps per turn.
@@ -51,10 +56,19 @@ struct Side {
 }
 
 impl Side {
-    fn new(path: &Path, mode: Mode, fixed_band: bool, cfl_scale: f32) -> Side {
+    fn new(path: &Path, mode: Mode, fixed_band: bool, cfl_scale: f32, sound: Option<f32>) -> Side {
         let mut scene = Scene::load(path).unwrap_or_else(|e| panic!("{e}"));
         scene.spec.mode = mode;
         scene.spec.time.cfl *= cfl_scale;
+        if let Some(c) = sound {
+            let old = scene.spec.fluid.c0();
+            scene.spec.fluid.speed_of_sound = Some(c);
+            scene.spec.fluid.p0 = None;
+            if let Some(ViscositySpec::Artificial { alpha }) = scene.spec.effects.viscosity.as_mut()
+            {
+                *alpha *= old / c;
+            }
+        }
         if fixed_band {
             if let Some(m) = scene.spec.mixed.as_mut() {
                 m.follow = None;
@@ -132,9 +146,18 @@ impl Side {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with('-'))
+    let all: Vec<String> = std::env::args().skip(1).collect();
+    let sound: Option<f32> = all.iter().position(|a| a == "--sound").map(|at| {
+        all.get(at + 1)
+            .and_then(|c| c.parse().ok())
+            .filter(|c: &f32| c.is_finite() && *c > 0.0)
+            .unwrap_or_else(|| panic!("--sound takes a speed of sound in m/s"))
+    });
+    let args: Vec<String> = all
+        .iter()
+        .enumerate()
+        .filter(|&(i, a)| !a.starts_with('-') && (i == 0 || all[i - 1] != "--sound"))
+        .map(|(_, a)| a.clone())
         .collect();
     let scene = args.first().cloned().unwrap_or_else(|| "drop.toml".into());
     let until: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(0.5);
@@ -145,8 +168,8 @@ fn main() {
     // beside it (unless `--follow-only`), so both are measured against sph under the same load.
     let follow_only = std::env::args().any(|a| a == "--follow-only");
     let mut sides = vec![
-        ("sph", Side::new(&path, Mode::Sph, false, 1.0)),
-        ("mixed", Side::new(&path, Mode::Mixed, false, 1.0)),
+        ("sph", Side::new(&path, Mode::Sph, false, 1.0, sound)),
+        ("mixed", Side::new(&path, Mode::Mixed, false, 1.0, sound)),
     ];
     let follows = sides[1]
         .1
@@ -156,11 +179,11 @@ fn main() {
     if follows {
         sides[1].0 = "follow";
         if !follow_only {
-            sides.push(("fixed", Side::new(&path, Mode::Mixed, true, 1.0)));
+            sides.push(("fixed", Side::new(&path, Mode::Mixed, true, 1.0, sound)));
         }
     }
     if std::env::args().any(|a| a == "--spread") {
-        sides.push(("sph_dt", Side::new(&path, Mode::Sph, false, 0.9)));
+        sides.push(("sph_dt", Side::new(&path, Mode::Sph, false, 0.9, sound)));
     }
     let counts = sides[1].1.world.class_counts();
     println!(
