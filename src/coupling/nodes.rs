@@ -293,6 +293,8 @@ impl Nodes {
         let mut fraction = std::mem::take(&mut self.fraction);
         debug_assert_eq!(sph_grid.layout.dims, self.layout.dims);
         let me = &*self;
+        // A face centre lies half a cell from its node.
+        let reach2 = (k.support + 0.5 * self.cell).powi(2);
         values
             .par_iter_mut()
             .zip(fraction.par_iter_mut())
@@ -313,25 +315,35 @@ impl Nodes {
                         nf += 1;
                     }
                 }
-                let gather = Gather {
-                    sph_grid,
-                    p,
-                    kernel: &k,
-                    cells: me.cells[q],
-                    x: xq,
-                };
-                // Specialised by the number of exposed faces (mostly one: the lower face), so
-                // that the candidate loop is unrolled over them.
-                let (sw, sv, sp) = match nf {
-                    0 => gather.sums::<0>(&mut faces),
-                    1 => gather.sums::<1>(&mut faces),
-                    2 => gather.sums::<2>(&mut faces),
-                    3 => gather.sums::<3>(&mut faces),
-                    4 => gather.sums::<4>(&mut faces),
-                    5 => gather.sums::<5>(&mut faces),
-                    _ => gather.sums::<6>(&mut faces),
-                };
-                let faces = &faces[..nf];
+                let faces = &mut faces[..nf];
+                let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
+                let [lo, hi] = me.cells[q];
+                sph_grid.runs_in(lo, hi, |run| {
+                    for &j in &sph_grid.sorted[run] {
+                        let j = j as usize;
+                        if !p.class[j].is_sph_treated() {
+                            continue;
+                        }
+                        let xj = Vec3A::from(p.x[j]);
+                        let r2 = (xq - xj).length_squared();
+                        if r2 >= reach2 {
+                            continue; // beyond the node's and its faces' supports
+                        }
+                        let vol = p.mass[j] / p.rho[j];
+                        for f in faces.iter_mut() {
+                            let rf2 = (f.x - xj).length_squared();
+                            if rf2 < k.support2 {
+                                f.add(vol * k.w(rf2.sqrt()), p.v[j]);
+                            }
+                        }
+                        if r2 < k.support2 {
+                            let w = vol * k.w(r2.sqrt());
+                            sw += w;
+                            sv += Vec3A::from(p.v[j]) * w;
+                            sp += p.p[j] * w;
+                        }
+                    }
+                });
                 let phi = (sw + me.wall_fraction[q]).min(1.0);
                 *frac = sw + me.wall_fraction[q];
                 let w = if started { phi as f64 } else { 1.0 };
@@ -376,62 +388,12 @@ impl Nodes {
     }
 }
 
-/// One node's neighbour pass: the SPH-treated particles in its box of SPH cells.
-struct Gather<'a> {
-    sph_grid: &'a NeighbourGrid,
-    p: &'a Particles,
-    kernel: &'a Kernel,
-    cells: [IVec3; 2],
-    /// The node's centre.
-    x: Vec3A,
-}
-
-impl Gather<'_> {
-    /// `(Σ V_j W, Σ V_j v_j W, Σ V_j p_j W)` at the node, and each face's sums into `faces`.
-    ///
-    /// Every candidate is weighed, most of them zero, without a branch on the distance: about
-    /// half of the candidates fall in and out of the supports at random, and a mispredicted
-    /// branch costs more than the weight (0.80 ms a step against 1.05 on the drop's first
-    /// steps).
-    #[inline(always)]
-    fn sums<const N: usize>(&self, faces: &mut [FacePoint; 6]) -> (f32, Vec3A, f32) {
-        // Local copies: the sums stay in registers (summed through `faces` itself, each
-        // candidate waited for the last one's store).
-        let (p, k) = (self.p, *self.kernel);
-        let mut fs = *faces;
-        let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
-        let [lo, hi] = self.cells;
-        self.sph_grid.runs_in(lo, hi, |run| {
-            for &j in &self.sph_grid.sorted[run] {
-                let j = j as usize;
-                if !p.class[j].is_sph_treated() {
-                    continue;
-                }
-                let xj = Vec3A::from(p.x[j]);
-                let vol = p.mass[j] / p.rho[j];
-                let vj = Vec3A::from(p.v[j]);
-                for f in fs[..N].iter_mut() {
-                    f.add(vol * k.w_r2(f.x.distance_squared(xj)), vj);
-                }
-                let w = vol * k.w_r2(self.x.distance_squared(xj));
-                sw += w;
-                sv += vj * w;
-                sp += p.p[j] * w;
-            }
-        });
-        *faces = fs;
-        (sw, sv, sp)
-    }
-}
-
 /// An exposed face's centre and its interpolation sums (eq. 9 for the normal velocity).
 #[derive(Clone, Copy, Default)]
 struct FacePoint {
     /// The face, as a bit of [`Nodes::exposed`]: axis `bit / 2`, the upper face when odd.
     bit: usize,
     x: Vec3A,
-    /// The unit vector along the face's axis.
-    axis: Vec3A,
     /// `Σ V_j W` and `Σ V_j (v_j·n) W` over its SPH-treated neighbours.
     sw: f32,
     sv: f32,
@@ -442,7 +404,6 @@ impl FacePoint {
         Self {
             bit,
             x: Vec3A::from(x),
-            axis: Vec3A::AXES[bit / 2],
             sw: 0.0,
             sv: 0.0,
         }
@@ -450,8 +411,8 @@ impl FacePoint {
 
     /// A neighbour of weight `w` and velocity `v`.
     #[inline(always)]
-    fn add(&mut self, w: f32, v: Vec3A) {
+    fn add(&mut self, w: f32, v: Vec3) {
         self.sw += w;
-        self.sv += v.dot(self.axis) * w;
+        self.sv += v[self.bit / 2] * w;
     }
 }

@@ -48,15 +48,6 @@ impl Kernel {
         self.w0 * q * q * q
     }
 
-    /// `W` at the squared distance `r2`, zero beyond the support, without a branch: for gather
-    /// loops whose candidates fall in and out of the support at random (a mispredicted branch
-    /// costs more than the square root).
-    #[inline(always)]
-    pub fn w_r2(&self, r2: f32) -> f32 {
-        let q = (1.0 - r2.sqrt() * self.inv_support).max(0.0);
-        self.w0 * q * q * q
-    }
-
     /// `W` at offset `d` (a vector).
     #[inline(always)]
     pub fn w_vec(&self, d: Vec3) -> f32 {
