@@ -55,12 +55,24 @@ struct Side {
     dropped_max: usize,
 }
 
+/// How one side's scene differs from the scene file.
+#[derive(Clone, Copy)]
+struct Variant {
+    mode: Mode,
+    /// Hold the band at `l` (drop `[mixed.follow]`).
+    fixed_band: bool,
+    /// Factor on the Courant number.
+    cfl_scale: f32,
+    /// Speed of sound, m/s, instead of the scene's (`--sound`).
+    sound: Option<f32>,
+}
+
 impl Side {
-    fn new(path: &Path, mode: Mode, fixed_band: bool, cfl_scale: f32, sound: Option<f32>) -> Side {
+    fn new(path: &Path, var: Variant) -> Side {
         let mut scene = Scene::load(path).unwrap_or_else(|e| panic!("{e}"));
-        scene.spec.mode = mode;
-        scene.spec.time.cfl *= cfl_scale;
-        if let Some(c) = sound {
+        scene.spec.mode = var.mode;
+        scene.spec.time.cfl *= var.cfl_scale;
+        if let Some(c) = var.sound {
             let old = scene.spec.fluid.c0();
             scene.spec.fluid.speed_of_sound = Some(c);
             scene.spec.fluid.p0 = None;
@@ -69,7 +81,7 @@ impl Side {
                 *alpha *= old / c;
             }
         }
-        if fixed_band {
+        if var.fixed_band {
             if let Some(m) = scene.spec.mixed.as_mut() {
                 m.follow = None;
             }
@@ -167,9 +179,19 @@ fn main() {
     // Where the scene's band follows the surface, the mixed run with the band held at `l` runs
     // beside it (unless `--follow-only`), so both are measured against sph under the same load.
     let follow_only = std::env::args().any(|a| a == "--follow-only");
+    let sph = Variant {
+        mode: Mode::Sph,
+        fixed_band: false,
+        cfl_scale: 1.0,
+        sound,
+    };
+    let mixed = Variant {
+        mode: Mode::Mixed,
+        ..sph
+    };
     let mut sides = vec![
-        ("sph", Side::new(&path, Mode::Sph, false, 1.0, sound)),
-        ("mixed", Side::new(&path, Mode::Mixed, false, 1.0, sound)),
+        ("sph", Side::new(&path, sph)),
+        ("mixed", Side::new(&path, mixed)),
     ];
     let follows = sides[1]
         .1
@@ -179,11 +201,29 @@ fn main() {
     if follows {
         sides[1].0 = "follow";
         if !follow_only {
-            sides.push(("fixed", Side::new(&path, Mode::Mixed, true, 1.0, sound)));
+            sides.push((
+                "fixed",
+                Side::new(
+                    &path,
+                    Variant {
+                        fixed_band: true,
+                        ..mixed
+                    },
+                ),
+            ));
         }
     }
     if std::env::args().any(|a| a == "--spread") {
-        sides.push(("sph_dt", Side::new(&path, Mode::Sph, false, 0.9, sound)));
+        sides.push((
+            "sph_dt",
+            Side::new(
+                &path,
+                Variant {
+                    cfl_scale: 0.9,
+                    ..sph
+                },
+            ),
+        ));
     }
     let counts = sides[1].1.world.class_counts();
     println!(
