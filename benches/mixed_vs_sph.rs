@@ -17,6 +17,10 @@
 //! artificial viscosity's `α` scaled by the old speed over the new, so that its effective
 //! viscosity `α·h·c0/10` stays the same: a stiffer pure-SPH reference is closer to the
 //! incompressible liquid the grid models.
+//!
+//! With `--apart`, one more run, `apart`, is the first mixed run with its grid step and its
+//! neighbour pass one after the other instead of side by side (the same results, bit for bit):
+//! what running them together gains, and each of the two stages timed alone.
 
 use std::path::Path;
 use std::time::Instant;
@@ -65,6 +69,8 @@ struct Variant {
     cfl_scale: f32,
     /// Speed of sound, m/s, instead of the scene's (`--sound`).
     sound: Option<f32>,
+    /// The grid step beside the far share of the neighbour pass (off: `--apart`).
+    beside: bool,
 }
 
 impl Side {
@@ -87,7 +93,8 @@ impl Side {
             }
         }
         scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
-        let world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
+        let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
+        world.set_grid_beside_forces(var.beside);
         let n = world.stages().len();
         let g = world.gauge_heights();
         // Lattice points at the centres of an N × N split of the floor, clear of the walls.
@@ -184,6 +191,7 @@ fn main() {
         fixed_band: false,
         cfl_scale: 1.0,
         sound,
+        beside: true,
     };
     let mixed = Variant {
         mode: Mode::Mixed,
@@ -212,6 +220,18 @@ fn main() {
                 ),
             ));
         }
+    }
+    if std::env::args().any(|a| a == "--apart") {
+        sides.push((
+            "apart",
+            Side::new(
+                &path,
+                Variant {
+                    beside: false,
+                    ..mixed
+                },
+            ),
+        ));
     }
     if std::env::args().any(|a| a == "--spread") {
         sides.push((

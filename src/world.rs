@@ -61,6 +61,12 @@ pub enum Stage {
     Nodes,
     /// The MAC grid step: momentum, pressure Poisson equation, projection.
     MacStep,
+    /// The MAC grid step run beside the neighbour pass of the particles that no MIXB particle
+    /// can reach (mixed mode): their forces do not read the grid, so the grid's one thread
+    /// takes a share of the machine while the others compute them. The rest of the pass
+    /// follows in [`Stage::SphForces`], after the MIXB data; the results are the same bit for
+    /// bit as [`Stage::MacStep`] then the whole pass.
+    MacStepBesideForces,
     /// Particles ← grid: MIXB data (eq. 10) and the MAC part of the MIXA blend (eq. 11).
     MixbFromGrid,
     /// Timed forces on particle sets (`[[force]]`).
@@ -92,6 +98,7 @@ impl Stage {
             Stage::Classify => "classify",
             Stage::Nodes => "nodes",
             Stage::MacStep => "mac_momentum_poisson",
+            Stage::MacStepBesideForces => "mac_step_beside_far_forces",
             Stage::MixbFromGrid => "mixb_from_grid",
             Stage::Forces => "forces",
             Stage::MixaBlend => "mixa_blend",
@@ -228,6 +235,27 @@ pub struct World {
     pub scripted_work: f64,
     /// Previous marker positions (`mac` mode).
     marker_scratch: Vec<Vec3>,
+    /// Run the grid step beside the far share of the neighbour pass
+    /// ([`Stage::MacStepBesideForces`]; mixed mode, on by default).
+    grid_beside_forces: bool,
+    /// This step's gridded particles split by whether a MIXB particle may be their neighbour.
+    near_mixb: sph::CellSplit,
+}
+
+/// The world's declared pair effects as [`PassTerms`], borrowing only the fields it reads (so
+/// that others may be borrowed mutably beside it).
+macro_rules! pass_terms {
+    ($w:ident) => {
+        PassTerms {
+            viscosity: $w.viscosity,
+            xsph: $w.xsph,
+            tension: $w.surface_tension.map(|gamma| {
+                SurfaceTension::new(gamma, $w.tait.rho0, $w.kernel.support, &$w.normals)
+            }),
+            diffusion: $w.diffusion,
+            friction: $w.wall_friction,
+        }
+    };
 }
 
 impl World {
@@ -388,6 +416,8 @@ impl World {
             control,
             scripted_work: 0.0,
             marker_scratch: Vec::new(),
+            grid_beside_forces: true,
+            near_mixb: sph::CellSplit::default(),
             scene,
         };
         world.stages = world.assemble();
@@ -478,7 +508,18 @@ impl World {
                     "coupling: grid ← SPH at the fixed nodes (eq. 9)",
                     0,
                 ),
-                grid(Stage::MacStep, &self.mac_origin(), 0),
+                if self.grid_beside_forces {
+                    grid(
+                        Stage::MacStepBesideForces,
+                        &format!(
+                            "{}, beside the neighbour pass of the particles no MIXB particle reaches",
+                            self.mac_origin()
+                        ),
+                        0,
+                    )
+                } else {
+                    grid(Stage::MacStep, &self.mac_origin(), 0)
+                },
                 grid(
                     Stage::MixbFromGrid,
                     "coupling: MIXB from the grid (eq. 10), MAC part of the MIXA blend (eq. 11)",
@@ -583,6 +624,15 @@ impl World {
             }
             None => "mac grid".into(),
         }
+    }
+
+    /// Whether the grid step runs beside the far share of the neighbour pass (mixed mode;
+    /// default on). Off, the step runs [`Stage::MacStep`] then the whole pass, so that each
+    /// is timed alone; the results are the same either way.
+    pub fn set_grid_beside_forces(&mut self, on: bool) {
+        self.grid_beside_forces = on;
+        self.stages = self.assemble();
+        self.stage_ms = vec![0.0; self.stages.len()];
     }
 
     /// Stages of the assembled step, in order.
@@ -703,6 +753,7 @@ impl World {
                 &mut self.normals,
             ),
             Stage::SphForces => self.sph_forces(),
+            Stage::MacStepBesideForces => self.grid_beside_far_forces(),
             Stage::Xsph => {
                 sph::add_smoothing(&self.grid, self.scratch.smoothing(), &mut self.particles)
             }
@@ -735,32 +786,75 @@ impl World {
         Ok(())
     }
 
-    /// The neighbour pass, monomorphised for the declared pair effects: nothing undeclared is
-    /// in the loop. Viscosity models exclude each other (one `effects.viscosity`).
+    fn wall_pressure(&self) -> sph::WallPressure {
+        sph::WallPressure {
+            gravity: self.gravity.map_or(Vec3::ZERO, |g| g.g),
+            clamp_negative: self.tait.clamp_negative,
+        }
+    }
+
+    /// The neighbour pass: whole, or, when the grid step ran beside its far share, the share
+    /// near MIXB, with the MIXB velocities the grid has just given.
     fn sph_forces(&mut self) {
-        let pass = Pass {
+        let terms = pass_terms!(self);
+        let hood = sph::Neighbourhood {
             kernel: &self.kernel,
             grid: &self.grid,
             boundary: &self.boundary,
-            walls: sph::WallPressure {
-                gravity: self.gravity.map_or(Vec3::ZERO, |g| g.g),
-                clamp_negative: self.tait.clamp_negative,
-            },
-            particles: &mut self.particles,
-            scratch: &mut self.scratch,
+            walls: self.wall_pressure(),
         };
-        let (diffusion, friction) = (self.diffusion, self.wall_friction);
-        let tension = self.surface_tension.map(|gamma| {
-            SurfaceTension::new(gamma, self.tait.rho0, self.kernel.support, &self.normals)
+        let p = &mut self.particles;
+        let share = if self.grid_beside_forces && self.coupling.is_some() {
+            sph::regather_velocities(&self.grid, p, ParticleClass::MixB, &mut self.scratch);
+            sph::Share::Flagged(&self.near_mixb)
+        } else {
+            sph::gather(&self.grid, p, &mut self.scratch);
+            sph::Share::All
+        };
+        terms.run(Pass {
+            hood,
+            class: &p.class,
+            scratch: &mut self.scratch,
+            share,
         });
-        match (self.viscosity, self.xsph, tension) {
-            (Some(v), _, Some(t)) => pass.with_walls((v, t), diffusion, friction),
-            (Some(v), _, None) => pass.with_walls(v, diffusion, friction),
-            (None, Some(x), Some(t)) => pass.with_walls((x, t), diffusion, friction),
-            (None, Some(x), None) => pass.with_walls(x, diffusion, friction),
-            (None, None, Some(t)) => pass.with_walls(t, diffusion, friction),
-            (None, None, None) => pass.with_walls(NoPairTerm, diffusion, friction),
-        }
+        sph::scatter(&self.grid, &self.scratch, p);
+    }
+
+    /// [`Stage::MacStepBesideForces`]: the grid step (with its `u^n` sample and the animator's
+    /// pushes) on one side, the gather and the neighbour pass of the particles no MIXB particle
+    /// can reach on the other.
+    fn grid_beside_far_forces(&mut self) {
+        let walls = self.wall_pressure();
+        let (Some(mac), Some(c)) = (self.mac.as_mut(), self.coupling.as_mut()) else {
+            return;
+        };
+        self.near_mixb
+            .near_class(&self.grid, &self.particles.class, ParticleClass::MixB);
+        let terms = pass_terms!(self);
+        let hood = sph::Neighbourhood {
+            kernel: &self.kernel,
+            grid: &self.grid,
+            boundary: &self.boundary,
+            walls,
+        };
+        let (p, control, dt) = (&self.particles, &mut self.control, self.dt as f64);
+        let (scratch, near) = (&mut self.scratch, &self.near_mixb);
+        rayon::join(
+            || {
+                coupling::from_grid::sample_before(c, p, &mac.grid);
+                control.push_grid(&mut mac.grid, p, dt);
+                mac.step(dt);
+            },
+            || {
+                sph::gather(hood.grid, p, scratch);
+                terms.run(Pass {
+                    hood,
+                    class: &p.class,
+                    scratch,
+                    share: sph::Share::Unflagged(near),
+                });
+            },
+        );
     }
 
     /// The stages of the MAC grid and the coupling (`mac` and `mixed` modes).
@@ -1223,19 +1317,42 @@ impl World {
     }
 }
 
-/// What the neighbour pass reads and writes, split-borrowed from the world while the pair
-/// terms are chosen.
+/// The pair effects a scene declared, copied out of the world for one neighbour pass.
+#[derive(Clone, Copy)]
+struct PassTerms<'a> {
+    viscosity: Option<ArtificialViscosity>,
+    xsph: Option<Xsph>,
+    tension: Option<SurfaceTension<'a>>,
+    diffusion: Option<DensityDiffusion>,
+    friction: Option<ArtificialViscosity>,
+}
+
+impl PassTerms<'_> {
+    /// Runs the pass monomorphised for the declared terms: nothing undeclared is in the loop.
+    /// Viscosity models exclude each other (one `effects.viscosity`).
+    fn run(self, pass: Pass) {
+        let (diffusion, friction) = (self.diffusion, self.friction);
+        match (self.viscosity, self.xsph, self.tension) {
+            (Some(v), _, Some(t)) => pass.with_walls((v, t), diffusion, friction),
+            (Some(v), _, None) => pass.with_walls(v, diffusion, friction),
+            (None, Some(x), Some(t)) => pass.with_walls((x, t), diffusion, friction),
+            (None, Some(x), None) => pass.with_walls(x, diffusion, friction),
+            (None, None, Some(t)) => pass.with_walls(t, diffusion, friction),
+            (None, None, None) => pass.with_walls(NoPairTerm, diffusion, friction),
+        }
+    }
+}
+
+/// What one share of the neighbour pass reads and writes, split-borrowed from the world.
 struct Pass<'a> {
-    kernel: &'a Kernel,
-    grid: &'a NeighbourGrid,
-    boundary: &'a Boundary,
-    walls: sph::WallPressure,
-    particles: &'a mut Particles,
+    hood: sph::Neighbourhood<'a>,
+    class: &'a [ParticleClass],
     scratch: &'a mut SphScratch,
+    share: sph::Share<'a>,
 }
 
 impl Pass<'_> {
-    /// Choose the density term and the wall term, then run [`sph::forces`].
+    /// Choose the density term and the wall term, then run [`sph::neighbour_pass`].
     fn with_walls<T: PairTerm>(
         self,
         term: T,
@@ -1250,18 +1367,13 @@ impl Pass<'_> {
         }
     }
 
-    fn run<T: PairTerm, D: DensityTerm, F: PairTerm>(self, term: T, diffusion: D, wall_term: F) {
-        sph::forces(
-            self.kernel,
-            self.grid,
-            self.boundary,
-            term,
-            diffusion,
-            wall_term,
-            self.walls,
-            self.particles,
-            self.scratch,
-        );
+    fn run<T: PairTerm, D: DensityTerm, F: PairTerm>(self, pair: T, density: D, wall: F) {
+        let terms = sph::Terms {
+            pair,
+            density,
+            wall,
+        };
+        sph::neighbour_pass(&self.hood, terms, self.class, self.scratch, self.share);
     }
 }
 

@@ -184,3 +184,47 @@ fn a_following_band_repeats_bit_for_bit() {
         );
     }
 }
+
+#[test]
+fn the_grid_step_beside_the_far_forces_changes_no_bit() {
+    // Beside the grid step, the neighbour pass computes the particles no MIXB particle can
+    // reach; the rest wait for the grid's MIXB velocities. A particle put on the wrong side
+    // would see last step's MIXB velocity, one on neither side would keep last step's force.
+    let run = |beside: bool| {
+        let mut w = coarse_drop("mixed", true);
+        w.set_grid_beside_forces(beside);
+        while w.time < 0.26 {
+            w.step().unwrap_or_else(|e| panic!("{e}"));
+        }
+        w
+    };
+    let (a, b) = (run(true), run(false));
+    let names = |w: &World| {
+        w.stages()
+            .iter()
+            .map(|s| s.stage.name())
+            .collect::<Vec<_>>()
+    };
+    assert!(names(&a).contains(&"mac_step_beside_far_forces"));
+    assert!(names(&b).contains(&"mac_momentum_poisson"));
+    assert!(!a.coupling().unwrap().band.dropped().is_empty());
+    assert_eq!(a.step, b.step);
+    let bits = |v: glam::Vec3| v.to_array().map(f32::to_bits);
+    for i in 0..a.particles.len() {
+        let (pa, pb) = (&a.particles, &b.particles);
+        let id = pa.id[i];
+        assert_eq!(id, pb.id[i]);
+        assert_eq!(bits(pa.x[i]), bits(pb.x[i]), "x of particle {id}");
+        assert_eq!(
+            bits(pa.v_half[i]),
+            bits(pb.v_half[i]),
+            "v½ of particle {id}"
+        );
+        assert_eq!(bits(pa.a[i]), bits(pb.a[i]), "a of particle {id}");
+        assert_eq!(
+            pa.rho[i].to_bits(),
+            pb.rho[i].to_bits(),
+            "ρ of particle {id}"
+        );
+    }
+}

@@ -98,8 +98,8 @@ pub fn build_grid(grid: &mut NeighbourGrid, particles: &Particles, in_sums: Opti
     grid.build(&particles.x, in_sums);
 }
 
-/// Gather the gridded particles' state in grid order, pressures from `tait`.
-fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
+/// Gather the gridded particles' state in grid order for a neighbour pass.
+pub fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
     let n = grid.len();
     s.pos.resize(n, Vec4::ZERO);
     s.vel.resize(n, Vec4::ZERO);
@@ -121,29 +121,198 @@ fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
         });
 }
 
-/// The one neighbour pass of a step: for every SPH-treated particle, the pressure
-/// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects
-/// `T`, and the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term `D`.
-/// When `T` smooths velocities (XSPH), its corrections are left in the scratch, in grid order.
-/// `F` acts between a particle and the (resting) wall particles: wall friction, or nothing.
-/// Writes `a` (overwritten), `drho` and `wall_grad` (the walls' `Σ_b ψ ∇W_ib`, whose
-/// continuity term the integrator takes with the drifting velocity) of SPH-treated particles;
-/// other particles are left as they are.
-pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
-    kernel: &Kernel,
+/// Gather again the velocities of the gridded particles of class `of` (their state otherwise
+/// unchanged since [`gather`]).
+pub fn regather_velocities(
     grid: &NeighbourGrid,
-    boundary: &Boundary,
-    term: T,
-    diffusion: D,
-    wall_term: F,
-    walls: WallPressure,
+    p: &Particles,
+    of: ParticleClass,
+    s: &mut SphScratch,
+) {
+    s.vel
+        .par_iter_mut()
+        .zip(grid.sorted.par_iter())
+        .with_min_len(4096)
+        .for_each(|(vel, &i)| {
+            let i = i as usize;
+            if p.class[i] == of {
+                *vel = p.v[i].extend(p.mass[i]);
+            }
+        });
+}
+
+/// What the neighbour pass reads besides the particles: kernel, grids, walls.
+#[derive(Clone, Copy)]
+pub struct Neighbourhood<'a> {
+    pub kernel: &'a Kernel,
+    pub grid: &'a NeighbourGrid,
+    pub boundary: &'a Boundary,
+    pub walls: WallPressure,
+}
+
+/// The terms of the neighbour pass besides pressure and continuity, chosen by the scene: the
+/// pair effects `pair`, the density term `density`, and `wall`, acting between a particle and
+/// the (resting) wall particles (wall friction, or nothing).
+#[derive(Clone, Copy)]
+pub struct Terms<T, D, F> {
+    pub pair: T,
+    pub density: D,
+    pub wall: F,
+}
+
+/// Which gridded particles a call of [`neighbour_pass`] computes.
+#[derive(Clone, Copy)]
+pub enum Share<'a> {
+    /// All of them.
+    All,
+    /// Those in the cells [`CellSplit`] left unflagged.
+    Unflagged(&'a CellSplit),
+    /// Those in the flagged cells.
+    Flagged(&'a CellSplit),
+}
+
+/// The gridded particles (their grid-order positions) split in two by a flag per neighbour
+/// cell: each is in exactly one of the two lists, each list in grid order.
+#[derive(Debug, Default)]
+pub struct CellSplit {
+    /// Per neighbour cell: it or one of the 26 around it holds a particle of the class asked.
+    flags: Vec<bool>,
+    widen: Vec<bool>,
+    unflagged: Vec<u32>,
+    flagged: Vec<u32>,
+    /// Per block of cells: its first slot in each list.
+    starts: Vec<[u32; 2]>,
+    /// Gridded particles when the lists were made.
+    len: usize,
+}
+
+/// Cells per block of the parallel list build.
+const SPLIT_BLOCK: usize = 256;
+
+impl CellSplit {
+    /// Flags the cells of `grid` that have a particle of class `of` within the 27 cells around
+    /// them (so that only their particles may have such a neighbour), and lists the particles
+    /// of either kind of cell.
+    pub fn near_class(&mut self, grid: &NeighbourGrid, class: &[ParticleClass], of: ParticleClass) {
+        let n = grid.layout.n_cells();
+        let d = grid.layout.dims;
+        let (dx, dy, dz) = (d.x as usize, d.y as usize, d.z as usize);
+        self.widen.resize(n, false);
+        self.flags.resize(n, false);
+        let (start, sorted) = (&grid.cell_start, &grid.sorted);
+        // Cells holding one, then three separable widenings by a cell (x, y, z), alternating
+        // the two buffers.
+        self.widen
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(c, f)| {
+                let run = start[c] as usize..start[c + 1] as usize;
+                *f = sorted[run].iter().any(|&i| class[i as usize] == of);
+            });
+        let widen = |from: &[bool], to: &mut [bool], stride: usize, len: usize| {
+            to.par_iter_mut()
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(c, t)| {
+                    let a = (c / stride) % len;
+                    *t =
+                        from[c] || (a > 0 && from[c - stride]) || (a + 1 < len && from[c + stride]);
+                });
+        };
+        widen(&self.widen, &mut self.flags, 1, dx);
+        widen(&self.flags, &mut self.widen, dx, dy);
+        widen(&self.widen, &mut self.flags, dx * dy, dz);
+        self.list(grid);
+    }
+
+    /// The two lists from the flags: count per block of cells, offsets, fill.
+    fn list(&mut self, grid: &NeighbourGrid) {
+        let (flags, start) = (&self.flags, &grid.cell_start);
+        let span = |c: usize| start[c + 1] - start[c];
+        self.starts.clear();
+        self.starts
+            .par_extend(flags.par_chunks(SPLIT_BLOCK).enumerate().map(|(b, f)| {
+                let c0 = b * SPLIT_BLOCK;
+                let mut count = [0u32; 2];
+                for (k, &flag) in f.iter().enumerate() {
+                    count[flag as usize] += span(c0 + k);
+                }
+                count
+            }));
+        let mut total = [0u32; 2];
+        for s in self.starts.iter_mut() {
+            let count = *s;
+            *s = total;
+            total = [total[0] + count[0], total[1] + count[1]];
+        }
+        self.unflagged.resize(total[0] as usize, 0);
+        self.flagged.resize(total[1] as usize, 0);
+        let lists = [
+            DisjointWrites::new(&mut self.unflagged),
+            DisjointWrites::new(&mut self.flagged),
+        ];
+        flags
+            .par_chunks(SPLIT_BLOCK)
+            .zip(self.starts.par_iter())
+            .enumerate()
+            .for_each(|(b, (f, &first))| {
+                let mut at = first;
+                for (k, &flag) in f.iter().enumerate() {
+                    let c = b * SPLIT_BLOCK + k;
+                    let side = flag as usize;
+                    for ki in start[c]..start[c + 1] {
+                        // SAFETY: block `b` writes only its own range of each list, from its
+                        // offsets up to the next block's (the last block's up to the totals the
+                        // lists were sized to): in bounds and disjoint.
+                        unsafe { *lists[side].at(at[side] as usize) = ki };
+                        at[side] += 1;
+                    }
+                }
+            });
+        self.len = grid.len();
+    }
+
+    /// Particles in the flagged cells.
+    pub fn flagged(&self) -> usize {
+        self.flagged.len()
+    }
+}
+
+/// The whole neighbour pass of a step: [`gather`], [`neighbour_pass`] over every gridded
+/// particle, [`scatter`].
+pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
+    hood: &Neighbourhood,
+    terms: Terms<T, D, F>,
     particles: &mut Particles,
     scratch: &mut SphScratch,
 ) {
-    gather(grid, particles, scratch);
-    let k = *kernel;
-    let wall_gravity = Vec3A::from(walls.gravity);
-    let press_floor = if walls.clamp_negative {
+    gather(hood.grid, particles, scratch);
+    neighbour_pass(hood, terms, &particles.class, scratch, Share::All);
+    scatter(hood.grid, scratch, particles);
+}
+
+/// One share of the neighbour pass: for every SPH-treated particle of `share`, the pressure
+/// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects, and
+/// the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term, into the
+/// scratch in grid order, from the state [`gather`] put there. When the pair term smooths
+/// velocities (XSPH), its corrections are left in the scratch too.
+pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
+    hood: &Neighbourhood,
+    terms: Terms<T, D, F>,
+    class: &[ParticleClass],
+    scratch: &mut SphScratch,
+    share: Share,
+) {
+    let (grid, boundary) = (hood.grid, hood.boundary);
+    let Terms {
+        pair: term,
+        density: diffusion,
+        wall: wall_term,
+    } = terms;
+    let k = *hood.kernel;
+    let wall_gravity = Vec3A::from(hood.walls.gravity);
+    let press_floor = if hood.walls.clamp_negative {
         0.0
     } else {
         f32::NEG_INFINITY
@@ -157,117 +326,137 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
         smooth,
     } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
-    let class = &particles.class;
     let sorted = &grid.sorted;
+    let n = out.len();
+    assert!(sorted.len() == n && wall_grad.len() == n && pos.len() == n);
     if T::SMOOTHS {
-        smooth.resize(out.len(), Vec3A::ZERO);
+        smooth.resize(n, Vec3A::ZERO);
     }
     // Without a smoothing term the pass writes no correction (`smooth` stays empty).
     let smooth_out = DisjointWrites::new(smooth);
-    out.par_iter_mut()
-        .zip(wall_grad.par_iter_mut())
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(ki, (o, og))| {
-            if !class[sorted[ki] as usize].is_sph_treated() {
-                if T::SMOOTHS {
-                    // SAFETY: `smooth` has `out.len()` entries; each `ki` is written once.
-                    unsafe { *smooth_out.at(ki) = Vec3A::ZERO };
-                }
-                return;
+    let (out, wall_grad) = (DisjointWrites::new(out), DisjointWrites::new(wall_grad));
+    // SAFETY (every `at` below): `ki < n`, the length of `out`, `wall_grad` and (when written)
+    // `smooth`, and each call of `body` has its own `ki`.
+    let body = |ki: usize| {
+        let pi4 = pos[ki];
+        let xi = Vec3A::from_vec4(pi4);
+        if !class[sorted[ki] as usize].is_sph_treated() {
+            if T::SMOOTHS {
+                unsafe { *smooth_out.at(ki) = Vec3A::ZERO };
             }
-            let pi4 = pos[ki];
-            let xi = Vec3A::from_vec4(pi4);
-            let press_i = pi4.w;
-            let vi4 = vel[ki];
-            let vi = Vec3A::from_vec4(vi4);
-            let rho_i = rho[ki];
-            let mut acc = Vec3A::ZERO;
-            let mut drho = 0.0f32;
-            let mut dv = Vec3A::ZERO;
-            grid.runs_around(grid.layout.coords(Vec3::from(xi)), |run| {
-                for j in run {
-                    let pj4 = pos[j];
-                    let d = xi - Vec3A::from_vec4(pj4);
+            return;
+        }
+        let cell = grid.layout.coords(Vec3::from(xi));
+        let press_i = pi4.w;
+        let vi4 = vel[ki];
+        let vi = Vec3A::from_vec4(vi4);
+        let rho_i = rho[ki];
+        let mut acc = Vec3A::ZERO;
+        let mut drho = 0.0f32;
+        let mut dv = Vec3A::ZERO;
+        grid.runs_around(cell, |run| {
+            for j in run {
+                let pj4 = pos[j];
+                let d = xi - Vec3A::from_vec4(pj4);
+                let r2 = d.length_squared();
+                if r2 >= k.support2 || r2 <= 1e-12 {
+                    continue;
+                }
+                let r = r2.sqrt();
+                let grad = d * k.grad_factor(r);
+                let vj4 = vel[j];
+                let m_j = vj4.w;
+                let v = vi - Vec3A::from_vec4(vj4);
+                acc -= grad * (m_j * (press_i + pj4.w));
+                let rho_j = rho[j];
+                drho += m_j * v.dot(grad) + diffusion.rate(d, r2, grad, rho_i, rho_j, m_j);
+                let pair = Pair {
+                    d,
+                    r2,
+                    r,
+                    v,
+                    rho_i,
+                    rho_j,
+                    m_j,
+                    grad,
+                    ki,
+                    kj: j,
+                };
+                acc += term.accel(&pair);
+                if T::SMOOTHS {
+                    dv += term.smoothing(&pair);
+                }
+            }
+        });
+        if T::SMOOTHS {
+            unsafe { *smooth_out.at(ki) = dv };
+        }
+        // Walls: the particle's mirror image (its pressure extrapolated hydrostatically to
+        // the wall particle, mirrored normal velocity). The continuity term
+        // `Σ_b ψ (2 v_i)·∇W_ib` is left to the integrator as `2 v·Σ_b ψ ∇W_ib`.
+        let mut wg = Vec3A::ZERO;
+        boundary
+            .grid
+            .runs_around(boundary.grid.layout.coords(Vec3::from(xi)), |run| {
+                for b in &boundary.packed[run] {
+                    let d = xi - Vec3A::from_vec4(*b);
                     let r2 = d.length_squared();
                     if r2 >= k.support2 || r2 <= 1e-12 {
                         continue;
                     }
                     let r = r2.sqrt();
                     let grad = d * k.grad_factor(r);
-                    let vj4 = vel[j];
-                    let m_j = vj4.w;
-                    let v = vi - Vec3A::from_vec4(vj4);
-                    acc -= grad * (m_j * (press_i + pj4.w));
-                    let rho_j = rho[j];
-                    drho += m_j * v.dot(grad) + diffusion.rate(d, r2, grad, rho_i, rho_j, m_j);
-                    let pair = Pair {
+                    // p_b/ρ_i² with p_b = p_i + ρ_i·g·(x_b − x_i), floored as the fluid's is.
+                    let press_b = (press_i - wall_gravity.dot(d) / rho_i).max(press_floor);
+                    acc -= grad * (b.w * (press_i + press_b));
+                    wg += grad * b.w;
+                    acc += wall_term.accel(&Pair {
                         d,
                         r2,
                         r,
-                        v,
+                        v: vi,
                         rho_i,
-                        rho_j,
-                        m_j,
+                        rho_j: rho_i,
+                        m_j: b.w,
                         grad,
                         ki,
-                        kj: j,
-                    };
-                    acc += term.accel(&pair);
-                    if T::SMOOTHS {
-                        dv += term.smoothing(&pair);
-                    }
+                        kj: ki,
+                    });
                 }
             });
-            if T::SMOOTHS {
-                // SAFETY: as above.
-                unsafe { *smooth_out.at(ki) = dv };
-            }
-            // Walls: the particle's mirror image (its pressure extrapolated hydrostatically to
-            // the wall particle, mirrored normal velocity). The continuity term
-            // `Σ_b ψ (2 v_i)·∇W_ib` is left to the integrator as `2 v·Σ_b ψ ∇W_ib`.
-            let mut wg = Vec3A::ZERO;
-            boundary
-                .grid
-                .runs_around(boundary.grid.layout.coords(Vec3::from(xi)), |run| {
-                    for b in &boundary.packed[run] {
-                        let d = xi - Vec3A::from_vec4(*b);
-                        let r2 = d.length_squared();
-                        if r2 >= k.support2 || r2 <= 1e-12 {
-                            continue;
-                        }
-                        let r = r2.sqrt();
-                        let grad = d * k.grad_factor(r);
-                        // p_b/ρ_i² with p_b = p_i + ρ_i·g·(x_b − x_i), floored as the fluid's is.
-                        let press_b = (press_i - wall_gravity.dot(d) / rho_i).max(press_floor);
-                        acc -= grad * (b.w * (press_i + press_b));
-                        wg += grad * b.w;
-                        acc += wall_term.accel(&Pair {
-                            d,
-                            r2,
-                            r,
-                            v: vi,
-                            rho_i,
-                            rho_j: rho_i,
-                            m_j: b.w,
-                            grad,
-                            ki,
-                            kj: ki,
-                        });
-                    }
-                });
-            *o = Vec3::from(acc).extend(drho);
-            *og = Vec3::from(wg);
-        });
-    // Scatter back to particle order.
-    let class = &particles.class;
+        unsafe {
+            *out.at(ki) = Vec3::from(acc).extend(drho);
+            *wall_grad.at(ki) = Vec3::from(wg);
+        }
+    };
+    let list = match share {
+        Share::All => {
+            (0..n).into_par_iter().with_min_len(256).for_each(body);
+            return;
+        }
+        Share::Unflagged(split) => (split, &split.unflagged),
+        Share::Flagged(split) => (split, &split.flagged),
+    };
+    // The lists of a split partition `0..split.len` (each position once, in one list).
+    assert_eq!(list.0.len, n, "the split was made for another grid");
+    list.1
+        .par_iter()
+        .with_min_len(256)
+        .for_each(|&ki| body(ki as usize));
+}
+
+/// The results of the neighbour pass back to particle order: `a` (overwritten), `drho` and
+/// `wall_grad` (the walls' `Σ_b ψ ∇W_ib`, whose continuity term the integrator takes with the
+/// drifting velocity) of SPH-treated particles; other particles are left as they are.
+pub fn scatter(grid: &NeighbourGrid, scratch: &SphScratch, particles: &mut Particles) {
+    let (sorted, out, class) = (&grid.sorted, &scratch.out, &particles.class);
     scatter_to_sph_treated(sorted, out, class, &mut particles.a, |a, o| {
         *a = o.truncate()
     });
     scatter_to_sph_treated(sorted, out, class, &mut particles.drho, |d, o| *d = o.w);
     scatter_to_sph_treated(
         sorted,
-        wall_grad,
+        &scratch.wall_grad,
         class,
         &mut particles.wall_grad,
         |g, w| *g = *w,
