@@ -177,6 +177,7 @@ pub enum Share<'a> {
 pub struct CellSplit {
     /// Per neighbour cell: it or one of the 26 around it holds a particle of the class asked.
     flags: Vec<bool>,
+    /// Per neighbour cell: it or one of its two neighbours along x holds one (scratch).
     widen: Vec<bool>,
     unflagged: Vec<u32>,
     flagged: Vec<u32>,
@@ -200,29 +201,43 @@ impl CellSplit {
         self.widen.resize(n, false);
         self.flags.resize(n, false);
         let (start, sorted) = (&grid.cell_start, &grid.sorted);
-        // Cells holding one, then three separable widenings by a cell (x, y, z), alternating
-        // the two buffers.
-        self.widen
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(c, f)| {
-                let run = start[c] as usize..start[c + 1] as usize;
-                *f = sorted[run].iter().any(|&i| class[i as usize] == of);
-            });
-        let widen = |from: &[bool], to: &mut [bool], stride: usize, len: usize| {
-            to.par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(c, t)| {
-                    let a = (c / stride) % len;
-                    *t =
-                        from[c] || (a > 0 && from[c - stride]) || (a + 1 < len && from[c + stride]);
-                });
+        let holds = |c: usize| {
+            sorted[start[c] as usize..start[c + 1] as usize]
+                .iter()
+                .any(|&i| class[i as usize] == of)
         };
-        widen(&self.widen, &mut self.flags, 1, dx);
-        widen(&self.flags, &mut self.widen, dx, dy);
-        widen(&self.widen, &mut self.flags, dx * dy, dz);
+        // Per row of cells along x (row `y + dy·z`): the cells holding one, widened by a cell
+        // along x; then each row ORs the (at most nine) rows around it in y and z.
+        self.widen
+            .par_chunks_mut(dx)
+            .enumerate()
+            .with_min_len(8)
+            .for_each(|(row, out)| {
+                let base = row * dx;
+                let (mut before, mut here) = (false, holds(base));
+                for x in 0..dx {
+                    let after = x + 1 < dx && holds(base + x + 1);
+                    out[x] = before | here | after;
+                    (before, here) = (here, after);
+                }
+            });
+        let along_x = &self.widen;
+        self.flags
+            .par_chunks_mut(dx)
+            .enumerate()
+            .with_min_len(8)
+            .for_each(|(row, out)| {
+                let (y, z) = (row % dy, row / dy);
+                out.fill(false);
+                for zz in z.saturating_sub(1)..=(z + 1).min(dz - 1) {
+                    for yy in y.saturating_sub(1)..=(y + 1).min(dy - 1) {
+                        let from = &along_x[(yy + dy * zz) * dx..][..dx];
+                        for (o, &f) in out.iter_mut().zip(from) {
+                            *o |= f;
+                        }
+                    }
+                }
+            });
         self.list(grid);
     }
 
