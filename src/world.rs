@@ -804,12 +804,20 @@ impl World {
             walls: self.wall_pressure(),
         };
         let p = &mut self.particles;
-        let share = if self.grid_beside_forces && self.coupling.is_some() {
-            sph::regather_velocities(&self.grid, p, ParticleClass::MixB, &mut self.scratch);
-            sph::Share::Flagged(&self.near_mixb)
-        } else {
-            sph::gather(&self.grid, p, &mut self.scratch);
-            sph::Share::All
+        // Mixed, the nodes' stage gathered; the MIXB velocities have changed since.
+        let share = match (self.coupling.is_some(), self.grid_beside_forces) {
+            (true, beside) => {
+                sph::regather_velocities(&self.grid, p, ParticleClass::MixB, &mut self.scratch);
+                if beside {
+                    sph::Share::Flagged(&self.near_mixb)
+                } else {
+                    sph::Share::All
+                }
+            }
+            (false, _) => {
+                sph::gather(&self.grid, p, &mut self.scratch);
+                sph::Share::All
+            }
         };
         terms.run(Pass {
             hood,
@@ -846,7 +854,6 @@ impl World {
                 mac.step(dt);
             },
             || {
-                sph::gather(hood.grid, p, scratch);
                 terms.run(Pass {
                     hood,
                     class: &p.class,
@@ -875,14 +882,18 @@ impl World {
             (Stage::Classify, Some(c)) => {
                 coupling::classes::classify(c, p, &mac.grid, &self.tait);
             }
-            (Stage::Nodes, Some(c)) => c.nodes.update(
-                &self.kernel,
-                &self.grid,
-                p,
-                self.tait.rho0,
-                &mut mac.grid,
-                mac.body_accel,
-            ),
+            (Stage::Nodes, Some(c)) => {
+                // The neighbour pass's gather, shared: the nodes read the same state.
+                sph::gather(&self.grid, p, &mut self.scratch);
+                c.nodes.update(
+                    &self.kernel,
+                    &self.grid,
+                    self.scratch.gathered(),
+                    self.tait.rho0,
+                    &mut mac.grid,
+                    mac.body_accel,
+                )
+            }
             (Stage::MacStep, c) => {
                 if let Some(c) = c {
                     coupling::from_grid::sample_before(c, p, &mac.grid);

@@ -25,10 +25,10 @@ use rayon::prelude::*;
 
 use super::band::Band;
 use crate::mac::{CellKind, MacGrid, Prescription};
-use crate::particles::Particles;
 use crate::sph::boundary::Boundary;
 use crate::sph::grid::{CellLayout, NeighbourGrid};
 use crate::sph::kernel::Kernel;
+use crate::sph::Gathered;
 
 /// One node: a cell of the grid that is prescribed while its column's node row is at or under it.
 #[derive(Clone, Copy, Debug)]
@@ -281,7 +281,7 @@ impl Nodes {
         &mut self,
         kernel: &Kernel,
         sph_grid: &NeighbourGrid,
-        p: &Particles,
+        p: Gathered,
         rho0: f32,
         grid: &mut MacGrid,
         body_accel: DVec3,
@@ -319,28 +319,31 @@ impl Nodes {
                 let (mut sw, mut sv, mut sp) = (0.0f32, Vec3A::ZERO, 0.0f32);
                 let [lo, hi] = me.cells[q];
                 sph_grid.runs_in(lo, hi, |run| {
-                    for &j in &sph_grid.sorted[run] {
-                        let j = j as usize;
-                        if !p.class[j].is_sph_treated() {
+                    for j in run {
+                        if !p.treated[j] {
                             continue;
                         }
-                        let xj = Vec3A::from(p.x[j]);
+                        let pj = p.pos[j];
+                        let xj = Vec3A::from_vec4(pj);
                         let r2 = (xq - xj).length_squared();
                         if r2 >= reach2 {
                             continue; // beyond the node's and its faces' supports
                         }
-                        let vol = p.mass[j] / p.rho[j];
+                        let (vj, rho_j) = (p.vel[j], p.rho[j]);
+                        let v = Vec3A::from_vec4(vj);
+                        let vol = vj.w / rho_j;
                         for f in faces.iter_mut() {
                             let rf2 = (f.x - xj).length_squared();
                             if rf2 < k.support2 {
-                                f.add(vol * k.w(rf2.sqrt()), p.v[j]);
+                                f.add(vol * k.w(rf2.sqrt()), v);
                             }
                         }
                         if r2 < k.support2 {
                             let w = vol * k.w(r2.sqrt());
                             sw += w;
-                            sv += Vec3A::from(p.v[j]) * w;
-                            sp += p.p[j] * w;
+                            sv += v * w;
+                            // `p = (p/ρ²)·ρ²`.
+                            sp += pj.w * rho_j * rho_j * w;
                         }
                     }
                 });
@@ -411,7 +414,7 @@ impl FacePoint {
 
     /// A neighbour of weight `w` and velocity `v`.
     #[inline(always)]
-    fn add(&mut self, w: f32, v: Vec3) {
+    fn add(&mut self, w: f32, v: Vec3A) {
         self.sw += w;
         self.sv += v[self.bit / 2] * w;
     }

@@ -66,6 +66,8 @@ pub struct SphScratch {
     vel: Vec<Vec4>,
     /// `ρ` in grid order.
     rho: Vec<f32>,
+    /// Whether the particle is SPH-treated, in grid order.
+    treated: Vec<bool>,
     /// Results in grid order: `(ax, ay, az, dρ/dt)`.
     out: Vec<Vec4>,
     /// The walls' kernel gradient `Σ_b ψ ∇W_ib` in grid order.
@@ -74,7 +76,28 @@ pub struct SphScratch {
     smooth: Vec<Vec3A>,
 }
 
+/// The gridded particles' state as the last [`gather`] left it, in grid order.
+#[derive(Clone, Copy)]
+pub struct Gathered<'a> {
+    /// `(x, y, z, p/ρ²)`.
+    pub pos: &'a [Vec4],
+    /// `(vx, vy, vz, m)`.
+    pub vel: &'a [Vec4],
+    pub rho: &'a [f32],
+    pub treated: &'a [bool],
+}
+
 impl SphScratch {
+    /// The state of the last [`gather`].
+    pub fn gathered(&self) -> Gathered<'_> {
+        Gathered {
+            pos: &self.pos,
+            vel: &self.vel,
+            rho: &self.rho,
+            treated: &self.treated,
+        }
+    }
+
     /// The velocity corrections of the last pass, in grid order (empty without XSPH).
     pub fn smoothing(&self) -> &[Vec3A] {
         &self.smooth
@@ -104,20 +127,22 @@ pub fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
     s.pos.resize(n, Vec4::ZERO);
     s.vel.resize(n, Vec4::ZERO);
     s.rho.resize(n, 0.0);
+    s.treated.resize(n, false);
     s.out.resize(n, Vec4::ZERO);
     s.wall_grad.resize(n, Vec3::ZERO);
     s.pos
         .par_iter_mut()
         .zip(s.vel.par_iter_mut())
-        .zip(s.rho.par_iter_mut())
+        .zip(s.rho.par_iter_mut().zip(s.treated.par_iter_mut()))
         .zip(grid.sorted.par_iter())
         .with_min_len(2048)
-        .for_each(|(((pos, vel), rho), &i)| {
+        .for_each(|(((pos, vel), (rho, treated)), &i)| {
             let i = i as usize;
             let r = p.rho[i];
             *pos = p.x[i].extend(p.p[i] / (r * r));
             *vel = p.v[i].extend(p.mass[i]);
             *rho = r;
+            *treated = p.class[i].is_sph_treated();
         });
 }
 
@@ -339,6 +364,7 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
         out,
         wall_grad,
         smooth,
+        ..
     } = scratch;
     let (pos, vel, rho) = (&*pos, &*vel, &*rho);
     let sorted = &grid.sorted;
