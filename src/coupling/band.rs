@@ -186,6 +186,11 @@ impl Band {
     /// The class of a particle at `x`.
     #[inline(always)]
     pub fn class_of(&self, x: Vec3) -> ParticleClass {
+        // Every column's limit is at or under `l`: above it, SPH whatever the band (the same
+        // answer, without the lattice's lookup, for about half the particles).
+        if x.y >= self.layout.limit {
+            return ParticleClass::Sph;
+        }
         self.layout.class_under(x.y, self.limit_at(x))
     }
 
