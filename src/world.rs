@@ -505,7 +505,7 @@ impl World {
                 solver(Stage::TimeStep, 0),
                 grid(
                     Stage::Nodes,
-                    "coupling: grid ← SPH at the fixed nodes (eq. 9)",
+                    "coupling: the neighbour pass's gather, grid ← SPH at the fixed nodes (eq. 9)",
                     0,
                 ),
                 if self.grid_beside_forces {
