@@ -829,8 +829,8 @@ impl World {
     }
 
     /// [`Stage::MacStepBesideForces`]: the grid step (with its `u^n` sample and the animator's
-    /// pushes) on one side, the gather and the neighbour pass of the particles no MIXB particle
-    /// can reach on the other.
+    /// pushes) on one side, the neighbour pass of the particles no MIXB particle can reach on
+    /// the other (from the state the nodes' stage gathered).
     fn grid_beside_far_forces(&mut self) {
         let walls = self.wall_pressure();
         let (Some(mac), Some(c)) = (self.mac.as_mut(), self.coupling.as_mut()) else {
