@@ -645,3 +645,74 @@ pub fn equation_of_state(tait: &Tait, particles: &mut Particles) {
             }
         });
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::IVec3;
+
+    use super::*;
+    use crate::geometry::Aabb;
+    use grid::CellLayout;
+
+    /// One particle at the centre of every cell of a 6 × 5 × 4 grid; MIXB in `mixb` cells.
+    fn split(mixb: &[[i32; 3]]) -> (CellSplit, NeighbourGrid, Vec<ParticleClass>) {
+        let layout = CellLayout::covering(Aabb::new(Vec3::ZERO, Vec3::new(5.5, 4.5, 3.5)), 1.0);
+        assert_eq!(layout.dims, IVec3::new(6, 5, 4));
+        let mut x = Vec::new();
+        let mut class = Vec::new();
+        for z in 0..4 {
+            for y in 0..5 {
+                for xx in 0..6 {
+                    x.push(Vec3::new(xx as f32, y as f32, z as f32) + Vec3::splat(0.5));
+                    let b = mixb.contains(&[xx, y, z]);
+                    class.push(if b {
+                        ParticleClass::MixB
+                    } else {
+                        ParticleClass::Sph
+                    });
+                }
+            }
+        }
+        let mut grid = NeighbourGrid::new(layout);
+        grid.build(&x, None);
+        let mut s = CellSplit::default();
+        s.near_class(&grid, &class, ParticleClass::MixB);
+        (s, grid, class)
+    }
+
+    #[test]
+    fn the_split_flags_exactly_the_cells_a_mixb_particle_can_reach() {
+        let marked = [[0, 0, 0], [3, 2, 2], [5, 4, 3]];
+        let (s, grid, _) = split(&marked);
+        let near = |c: IVec3| {
+            marked
+                .iter()
+                .any(|m| (IVec3::from_array(*m) - c).abs().max_element() <= 1)
+        };
+        let d = grid.layout.dims;
+        let mut want = [Vec::new(), Vec::new()];
+        for z in 0..d.z {
+            for y in 0..d.y {
+                for x in 0..d.x {
+                    let c = IVec3::new(x, y, z);
+                    let run = grid.cell_start[grid.layout.linear(c)]
+                        ..grid.cell_start[grid.layout.linear(c) + 1];
+                    want[near(c) as usize].extend(run);
+                }
+            }
+        }
+        assert_eq!(s.unflagged, want[0]);
+        assert_eq!(s.flagged, want[1]);
+        // 8 around a corner, 27 inside, 8 around the far corner, of which the inside one's
+        // block shares cells (4, 3, 2) and (4, 3, 3).
+        assert_eq!(s.flagged(), 8 + 27 + 8 - 2);
+        assert_eq!(s.len, grid.len());
+    }
+
+    #[test]
+    fn no_mixb_flags_nothing() {
+        let (s, grid, _) = split(&[]);
+        assert_eq!(s.flagged(), 0);
+        assert_eq!(s.unflagged.len(), grid.len());
+    }
+}
