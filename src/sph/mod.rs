@@ -655,7 +655,7 @@ mod tests {
     use grid::CellLayout;
 
     /// One particle at the centre of every cell of a 6 × 5 × 4 grid; MIXB in `mixb` cells.
-    fn split(mixb: &[[i32; 3]]) -> (CellSplit, NeighbourGrid, Vec<ParticleClass>) {
+    fn split(mixb: &[[i32; 3]]) -> (CellSplit, NeighbourGrid) {
         let layout = CellLayout::covering(Aabb::new(Vec3::ZERO, Vec3::new(5.5, 4.5, 3.5)), 1.0);
         assert_eq!(layout.dims, IVec3::new(6, 5, 4));
         let mut x = Vec::new();
@@ -677,13 +677,13 @@ mod tests {
         grid.build(&x, None);
         let mut s = CellSplit::default();
         s.near_class(&grid, &class, ParticleClass::MixB);
-        (s, grid, class)
+        (s, grid)
     }
 
     #[test]
     fn the_split_flags_exactly_the_cells_a_mixb_particle_can_reach() {
         let marked = [[0, 0, 0], [3, 2, 2], [5, 4, 3]];
-        let (s, grid, _) = split(&marked);
+        let (s, grid) = split(&marked);
         let near = |c: IVec3| {
             marked
                 .iter()
@@ -711,7 +711,7 @@ mod tests {
 
     #[test]
     fn no_mixb_flags_nothing() {
-        let (s, grid, _) = split(&[]);
+        let (s, grid) = split(&[]);
         assert_eq!(s.flagged(), 0);
         assert_eq!(s.unflagged.len(), grid.len());
     }
