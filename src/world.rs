@@ -821,7 +821,6 @@ impl World {
         };
         terms.run(Pass {
             hood,
-            class: &p.class,
             scratch: &mut self.scratch,
             share,
         });
@@ -856,7 +855,6 @@ impl World {
             || {
                 terms.run(Pass {
                     hood,
-                    class: &p.class,
                     scratch,
                     share: sph::Share::Unflagged(near),
                 });
@@ -1357,7 +1355,6 @@ impl PassTerms<'_> {
 /// What one share of the neighbour pass reads and writes, split-borrowed from the world.
 struct Pass<'a> {
     hood: sph::Neighbourhood<'a>,
-    class: &'a [ParticleClass],
     scratch: &'a mut SphScratch,
     share: sph::Share<'a>,
 }
@@ -1384,7 +1381,7 @@ impl Pass<'_> {
             density,
             wall,
         };
-        sph::neighbour_pass(&self.hood, terms, self.class, self.scratch, self.share);
+        sph::neighbour_pass(&self.hood, terms, self.scratch, self.share);
     }
 }
 

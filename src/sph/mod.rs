@@ -319,19 +319,6 @@ impl CellSplit {
     }
 }
 
-/// The whole neighbour pass of a step: [`gather`], [`neighbour_pass`] over every gridded
-/// particle, [`scatter`].
-pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
-    hood: &Neighbourhood,
-    terms: Terms<T, D, F>,
-    particles: &mut Particles,
-    scratch: &mut SphScratch,
-) {
-    gather(hood.grid, particles, scratch);
-    neighbour_pass(hood, terms, &particles.class, scratch, Share::All);
-    scatter(hood.grid, scratch, particles);
-}
-
 /// One share of the neighbour pass: for every SPH-treated particle of `share`, the pressure
 /// acceleration `−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` (walls mirrored), the pair effects, and
 /// the continuity rate `dρ_i/dt = Σ m_j (v_i − v_j)·∇W_ij` plus the density term, into the
@@ -340,7 +327,6 @@ pub fn forces<T: PairTerm, D: DensityTerm, F: PairTerm>(
 pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
     hood: &Neighbourhood,
     terms: Terms<T, D, F>,
-    class: &[ParticleClass],
     scratch: &mut SphScratch,
     share: Share,
 ) {
@@ -361,15 +347,15 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
         pos,
         vel,
         rho,
+        treated,
         out,
         wall_grad,
         smooth,
-        ..
     } = scratch;
-    let (pos, vel, rho) = (&*pos, &*vel, &*rho);
+    let (pos, vel, rho, treated) = (&*pos, &*vel, &*rho, &*treated);
     let sorted = &grid.sorted;
     let n = out.len();
-    assert!(sorted.len() == n && wall_grad.len() == n && pos.len() == n);
+    assert!(sorted.len() == n && wall_grad.len() == n && pos.len() == n && treated.len() == n);
     if T::SMOOTHS {
         smooth.resize(n, Vec3A::ZERO);
     }
@@ -381,7 +367,7 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
     let body = |ki: usize| {
         let pi4 = pos[ki];
         let xi = Vec3A::from_vec4(pi4);
-        if !class[sorted[ki] as usize].is_sph_treated() {
+        if !treated[ki] {
             if T::SMOOTHS {
                 unsafe { *smooth_out.at(ki) = Vec3A::ZERO };
             }
