@@ -735,7 +735,7 @@ impl World {
                 self.coupling.as_ref().map(|c| c.in_sums.as_slice()),
             ),
             Stage::Shepard => {
-                if self.step > 0 && self.step % self.params.shepard_every as u64 == 0 {
+                if self.step > 0 && self.step.is_multiple_of(self.params.shepard_every as u64) {
                     sph::shepard(
                         &self.kernel,
                         &self.grid,
@@ -870,12 +870,10 @@ impl World {
         let dt = self.dt;
         let p = &mut self.particles;
         match (stage, self.coupling.as_mut()) {
-            (Stage::Band, Some(c)) => {
-                if c.nodes.started() {
-                    let nodes = &c.nodes;
-                    c.band.update(dt, |i, k, j| nodes.fraction_at(i, k, j));
-                    c.nodes.follow(&c.band, &mut mac.grid);
-                }
+            (Stage::Band, Some(c)) if c.nodes.started() => {
+                let nodes = &c.nodes;
+                c.band.update(dt, |i, k, j| nodes.fraction_at(i, k, j));
+                c.nodes.follow(&c.band, &mut mac.grid);
             }
             (Stage::Classify, Some(c)) => {
                 coupling::classes::classify(c, p, &mac.grid, &self.tait);
@@ -915,7 +913,7 @@ impl World {
     }
 
     fn reorder_if_due(&mut self) {
-        if self.step % self.params.reorder_every as u64 != 0 {
+        if !self.step.is_multiple_of(self.params.reorder_every as u64) {
             return;
         }
         self.grid.build(&self.particles.x, None);

@@ -51,7 +51,7 @@ fn cavity_scene_reaches_the_ghia_profile() {
         let st = world.mac_stats().unwrap();
         assert!(st.poisson_converged, "step {}: {st:?}", world.step);
         assert_markers_inside(&world, "cavity");
-        if world.step % 50 == 0 {
+        if world.step.is_multiple_of(50) {
             let u = world.mac_grid().unwrap().velocity(0);
             let dmax = u
                 .iter()
@@ -251,7 +251,7 @@ fn mac_mode_refuses_a_free_surface() {
         1,
     );
     assert_ne!(text, base);
-    let e = Scene::from_str(&text).expect_err("free surface");
+    let e = Scene::from_text(&text).expect_err("free surface");
     assert_eq!(e.field, "mode", "{e}");
     assert_eq!(
         e.line,

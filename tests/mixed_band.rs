@@ -82,7 +82,7 @@ fn nodes_see_only_sph_treated_particles_while_the_band_follows_the_crater() {
         let band = &world.coupling().unwrap().band;
         deepest = deepest.max(band.deepest());
         columns = columns.max(band.dropped_columns());
-        if world.step % 5 == 0 || !band.changed.is_empty() {
+        if world.step.is_multiple_of(5) || !band.changed.is_empty() {
             if let Some(fault) = layout_fault(&world) {
                 panic!("step {} (t = {:.4} s): {fault}", world.step, world.time);
             }

@@ -51,7 +51,7 @@ fn field(x: Vec3) -> f32 {
 /// the field's at the node.
 #[test]
 fn interface_velocity_is_taken_at_the_face_not_at_the_node() {
-    let scene = Scene::from_str(TANK).expect("scene");
+    let scene = Scene::from_text(TANK).expect("scene");
     let mut world = World::new(scene).expect("world");
     for i in 0..world.particles.len() {
         let v = Vec3::new(0.0, field(world.particles.x[i]), 0.0);

@@ -65,7 +65,7 @@ fn excess(world: &World, class: ParticleClass, lo: f32, hi: f32, surface: f32) -
 /// `sqrt(g·H)`, and so does the grid; particle count and mass are unchanged.
 #[test]
 fn deep_tank_at_rest_is_continuous_across_the_interface() {
-    let scene = Scene::from_str(TANK).unwrap_or_else(|e| panic!("{e}"));
+    let scene = Scene::from_text(TANK).unwrap_or_else(|e| panic!("{e}"));
     let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
     let layers = world.layers().expect("mixed mode");
     let counts = world.class_counts();

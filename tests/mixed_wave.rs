@@ -82,7 +82,7 @@ struct Run {
 }
 
 fn run(mode: Mode) -> Run {
-    let mut scene = Scene::from_str(TANK).unwrap_or_else(|e| panic!("{e}"));
+    let mut scene = Scene::from_text(TANK).unwrap_or_else(|e| panic!("{e}"));
     scene.spec.mode = mode;
     scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
     let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));

@@ -38,7 +38,7 @@ impl Rng {
 /// when the scene was accepted.
 fn parse_safely(text: &str, what: &str) -> bool {
     let t0 = Instant::now();
-    let result = catch_unwind(AssertUnwindSafe(|| Scene::from_str(text).map(|_| ())));
+    let result = catch_unwind(AssertUnwindSafe(|| Scene::from_text(text).map(|_| ())));
     let took = t0.elapsed();
     if let Err(panic) = result {
         let msg = panic
@@ -294,7 +294,7 @@ fn generated_scenes_never_panic_or_hang() {
 fn a_mac_scene_with_a_fine_spacing_is_refused_without_walking_its_lattice() {
     let text =
         std::fs::read_to_string(common::repo("tests/fuzz_corpus/mac_fine_spacing.toml")).unwrap();
-    let e = Scene::from_str(&text).expect_err("10^15 lattice points are refused");
+    let e = Scene::from_text(&text).expect_err("10^15 lattice points are refused");
     assert_eq!(e.field, "particles.spacing", "{e}");
 }
 

@@ -517,11 +517,7 @@ pub fn drain(world: &mut World) {
             },
         );
     }
-    loop {
-        let next = match &c.inbox {
-            Some(inbox) => inbox.rx.try_recv(),
-            None => break,
-        };
+    while let Some(next) = c.inbox.as_ref().map(|inbox| inbox.rx.try_recv()) {
         match next {
             Ok(req) => c.handle(world, req),
             Err(TryRecvError::Empty) => break,

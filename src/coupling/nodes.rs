@@ -120,7 +120,7 @@ impl Nodes {
                     .grid
                     .runs_around(boundary.grid.layout.coords(nd.x), |run| {
                         for b in &boundary.packed[run] {
-                            let r2 = (nd.x - Vec3::from(b.truncate())).length_squared();
+                            let r2 = (nd.x - b.truncate()).length_squared();
                             if r2 < kernel.support2 {
                                 f += b.w / rho0 * kernel.w(r2.sqrt());
                             }
@@ -230,7 +230,7 @@ impl Nodes {
     fn face_point(&self, x: Vec3, bit: usize) -> Vec3 {
         let mut f = x;
         let half = 0.5 * self.cell;
-        f[bit / 2] += if bit % 2 == 0 { -half } else { half };
+        f[bit / 2] += if bit.is_multiple_of(2) { -half } else { half };
         f
     }
 

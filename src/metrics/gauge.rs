@@ -4,7 +4,7 @@
 //! stays near 1 at the floor) is sampled upwards from the floor in steps of `s/4`; the
 //! height is where φ first falls below ½, interpolated between samples.
 
-use glam::{Vec3, Vec3A, Vec4};
+use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
 
 use crate::scene::GaugeSpec;
@@ -54,7 +54,7 @@ impl Gauge {
         near.extend(
             self.walls
                 .iter()
-                .map(|w| Vec3::from(w.truncate()).extend(w.w * inv_rho0)),
+                .map(|w| w.truncate().extend(w.w * inv_rho0)),
         );
         let c = &world.walls.container;
         let floor = c.min.y;

@@ -78,10 +78,7 @@ impl<'a> Locator<'a> {
                 }
                 None => break,
             }
-            for idx in indices
-                .split(|c| c == '[' || c == ']')
-                .filter(|s| !s.is_empty())
-            {
+            for idx in indices.split(['[', ']']).filter(|s| !s.is_empty()) {
                 let Ok(i) = idx.parse::<usize>() else { break };
                 match item.get(i) {
                     Some(next) => {
@@ -118,7 +115,7 @@ impl<'a> Locator<'a> {
                             .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
                 })
         };
-        let header = before.lines().map(str::trim).filter(is_header).last()?;
+        let header = before.lines().map(str::trim).rfind(is_header)?;
         let array = header.starts_with("[[");
         let name = header
             .split(']')

@@ -57,7 +57,7 @@ impl Scene {
     }
 
     /// Parse scene text held in memory (tests, tools).
-    pub fn from_str(text: &str) -> Result<Scene, SceneError> {
+    pub fn from_text(text: &str) -> Result<Scene, SceneError> {
         Self::parse(Path::new("<string>"), text.to_string())
     }
 

@@ -196,7 +196,7 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
         let bounds = match (&b.box_, &b.sphere) {
             (Some(bx), None) => check_box(bx, &format!("{field}.box"), loc)?,
             (None, Some(sp)) => {
-                if !finite3(sp.center) || !(sp.radius.is_finite() && sp.radius > 0.0) {
+                if !finite3(sp.center) || !sp.radius.is_finite() || sp.radius <= 0.0 {
                     return Err(loc.error(
                         &format!("{field}.sphere"),
                         "needs a finite centre and a positive radius",

@@ -146,8 +146,8 @@ impl NeighbourGrid {
                 let ptr = &sorted_ptr;
                 let lo = ci * chunk;
                 let hi = (lo + chunk).min(n);
-                for i in lo.min(n)..hi {
-                    let k = keys[i];
+                let lo = lo.min(n);
+                for (i, &k) in (lo..hi).zip(&keys[lo..hi]) {
                     if k != EXCLUDED {
                         let slot = &mut cursor[k as usize];
                         // SAFETY: slot indices are unique across chunks and < total.

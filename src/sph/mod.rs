@@ -240,9 +240,9 @@ impl CellSplit {
             .for_each(|(row, out)| {
                 let base = row * dx;
                 let (mut before, mut here) = (false, holds(base));
-                for x in 0..dx {
+                for (x, o) in out.iter_mut().enumerate() {
                     let after = x + 1 < dx && holds(base + x + 1);
-                    out[x] = before | here | after;
+                    *o = before | here | after;
                     (before, here) = (here, after);
                 }
             });

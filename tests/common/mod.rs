@@ -35,7 +35,7 @@ pub fn world(name: &str) -> World {
 
 /// Build a world from scene text.
 pub fn world_from(text: &str) -> World {
-    World::new(Scene::from_str(text).unwrap_or_else(|e| panic!("{e}")))
+    World::new(Scene::from_text(text).unwrap_or_else(|e| panic!("{e}")))
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
