@@ -18,6 +18,14 @@
 //! viscosity `α·h·c0/10` stays the same: a stiffer pure-SPH reference is closer to the
 //! incompressible liquid the grid models.
 //!
+//! With `--nudge`, one more run, `sph_nudge`, is pure SPH again with the Courant factor larger
+//! by one part in two million, a change at the level of rounding: where the gauges are chaotic
+//! (a jet's tip, a splash in a corner), its distance from `sph` is what no model can beat.
+//!
+//! `--cfl-scale S` runs every side with the scene's Courant factor times `S`. With `S` within a
+//! few parts in ten million of 1 it draws another realization of a chaotic flow from the same
+//! model, for both sides at once: a jet's tip or a splash compared sample by sample is one draw.
+//!
 //! With `--apart`, one more run, `apart`, is the first mixed run with its grid step and its
 //! neighbour pass one after the other instead of side by side (the same results, bit for bit):
 //! what running them together gains, and each of the two stages timed alone.
@@ -166,16 +174,31 @@ impl Side {
 
 fn main() {
     let all: Vec<String> = std::env::args().skip(1).collect();
-    let sound: Option<f32> = all.iter().position(|a| a == "--sound").map(|at| {
-        all.get(at + 1)
-            .and_then(|c| c.parse().ok())
-            .filter(|c: &f32| c.is_finite() && *c > 0.0)
-            .unwrap_or_else(|| panic!("--sound takes a speed of sound in m/s"))
-    });
+    // The flags that take a positive number after them.
+    const VALUED: [(&str, &str); 2] = [
+        ("--sound", "a speed of sound in m/s"),
+        ("--cfl-scale", "a factor on the Courant number"),
+    ];
+    let value = |flag: &str| -> Option<f32> {
+        let what = VALUED
+            .iter()
+            .find(|(f, _)| *f == flag)
+            .map_or("", |(_, w)| w);
+        all.iter().position(|a| a == flag).map(|at| {
+            all.get(at + 1)
+                .and_then(|c| c.parse().ok())
+                .filter(|c: &f32| c.is_finite() && *c > 0.0)
+                .unwrap_or_else(|| panic!("{flag} takes {what}"))
+        })
+    };
+    let sound = value("--sound");
+    let cfl_scale = value("--cfl-scale").unwrap_or(1.0);
     let args: Vec<String> = all
         .iter()
         .enumerate()
-        .filter(|&(i, a)| !a.starts_with('-') && (i == 0 || all[i - 1] != "--sound"))
+        .filter(|&(i, a)| {
+            !a.starts_with('-') && (i == 0 || !VALUED.iter().any(|(f, _)| all[i - 1] == *f))
+        })
         .map(|(_, a)| a.clone())
         .collect();
     let scene = args.first().cloned().unwrap_or_else(|| "drop.toml".into());
@@ -189,7 +212,7 @@ fn main() {
     let sph = Variant {
         mode: Mode::Sph,
         fixed_band: false,
-        cfl_scale: 1.0,
+        cfl_scale,
         sound,
         beside: true,
     };
@@ -239,7 +262,20 @@ fn main() {
             Side::new(
                 &path,
                 Variant {
-                    cfl_scale: 0.9,
+                    cfl_scale: 0.9 * cfl_scale,
+                    ..sph
+                },
+            ),
+        ));
+    }
+    // One part in two million: a change at the level of rounding, no change of model at all.
+    if std::env::args().any(|a| a == "--nudge") {
+        sides.push((
+            "sph_nudge",
+            Side::new(
+                &path,
+                Variant {
+                    cfl_scale: (1.0 + 5e-7) * cfl_scale,
                     ..sph
                 },
             ),
@@ -247,13 +283,14 @@ fn main() {
     }
     let counts = sides[1].1.world.class_counts();
     println!(
-        "{scene}: {} particles; mixed classes at start: {} SPH, {} MIXA, {} MIXB, {} MAC ({} SPH-treated); until t = {until} s",
+        "{scene}: {} particles; mixed classes at start: {} SPH, {} MIXA, {} MIXB, {} MAC ({} SPH-treated); until t = {until} s; Courant factor {}",
         sides[0].1.world.len(),
         counts[0],
         counts[1],
         counts[2],
         counts[3],
-        counts[0] + counts[1]
+        counts[0] + counts[1],
+        sides[0].1.world.params.cfl
     );
     loop {
         let next = sides
