@@ -272,9 +272,9 @@ fn splash_carries_sph_particles_deep_below_the_interface_in_mixed_mode() {
 }
 
 #[test]
-#[ignore = "mixed model: under the 10 m/s splash the grid lifts the MAC markers from below \
-            0.114 m to 0.140 m only, not into the SPH-treated bands (0.162 m); run with \
-            --ignored once the coupling is complete"]
+#[ignore = "open limitation of the mixed model: under the 10 m/s splash the grid lifts the MAC \
+            markers from below 0.114 m to 0.140 m only, not into the SPH-treated bands \
+            (0.162 m); in pure SPH the same particles reach 0.198 m, 26 of them above 0.162 m"]
 fn splash_carries_mac_markers_up_through_the_interface_in_mixed_mode() {
     let (_, highest_marker, mixa_mixb) = mixed_splash();
     assert!(
