@@ -264,7 +264,7 @@ impl World {
         let spec = &scene.spec;
         let s = spec.particles.spacing;
         let h = spec.particles.h();
-        let kernel = Kernel::new(h);
+        let kernel = Kernel::with_shape(spec.particles.kernel, h);
         let rho0 = spec.fluid.rest_density;
         let c0 = spec.fluid.c0();
         let tait = Tait {
@@ -305,7 +305,11 @@ impl World {
             .wall_friction
             .map(|f| ArtificialViscosity::new(f.alpha, c0, h));
         let mass = rho0 * s * s * s;
-        let particles = seed_particles(&scene, &walls, &tait, gravity.as_ref(), mass);
+        let mut particles = seed_particles(&scene, &walls, &tait, gravity.as_ref(), mass);
+        // At rest the walls extrapolate hydrostatically.
+        particles
+            .wall_slope
+            .fill(gravity.map_or(Vec3::ZERO, |g| g.g));
         if particles.is_empty() {
             return Err(BuildError(format!(
                 "{}: the fluid blocks hold no particle",
@@ -355,7 +359,10 @@ impl World {
                 // The bulk is the same liquid as the band: the grid diffuses at least as much as
                 // the SPH particles' artificial viscosity does.
                 let nu = coupling::grid_viscosity(spec);
-                let mut grid = MacGrid::with_dims(lay.origin, lay.cell, lay.dims, &spec.mac, nu)
+                // The grid's walls are the particles' (free-slip) unless the scene says otherwise.
+                let mut params = spec.mac.clone();
+                params.wall.get_or_insert(crate::mac::WallKind::FreeSlip);
+                let mut grid = MacGrid::with_dims(lay.origin, lay.cell, lay.dims, &params, nu)
                     .map_err(grid_err)?;
                 for so in &walls.solids {
                     grid.mark_solid(so);

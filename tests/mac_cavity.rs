@@ -16,7 +16,7 @@ fn cavity(n: usize, ghia: &Ghia, verbose: bool) -> f64 {
     let params = MacParams {
         cell_size: Some(h),
         lid_velocity: [lid, 0.0, 0.0],
-        wall: WallKind::NoSlip,
+        wall: Some(WallKind::NoSlip),
         walls: WallOverrides {
             z_min: Some(WallKind::FreeSlip),
             z_max: Some(WallKind::FreeSlip),

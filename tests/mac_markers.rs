@@ -90,7 +90,7 @@ fn markers_stay_in_fluid_cells() {
 fn markers_follow_uniform_flow_and_slide_on_walls() {
     let params = MacParams {
         cell_size: Some(0.1),
-        wall: macsph::mac::WallKind::FreeSlip,
+        wall: Some(macsph::mac::WallKind::FreeSlip),
         ..Default::default()
     };
     let mut g = MacGrid::new(Aabb::new(Vec3::ZERO, Vec3::ONE), &params, 0.0).unwrap();

@@ -39,7 +39,7 @@ fn full_table_parses() {
     assert_eq!(p.tolerance, 1e-8);
     assert_eq!(p.sor_omega, 1.9);
     assert_eq!(p.max_iterations, 500);
-    assert_eq!(p.wall, WallKind::FreeSlip);
+    assert_eq!(p.wall, Some(WallKind::FreeSlip));
     assert_eq!(p.wall_kind(1, 1), WallKind::NoSlip);
     assert_eq!(p.wall_kind(0, 0), WallKind::FreeSlip);
     assert_eq!(p.lid_velocity, [1.0, 0.0, 0.0]);

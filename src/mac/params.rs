@@ -81,9 +81,11 @@ pub struct MacParams {
     /// Iteration cap of the pressure solver per step (default 10 000, ≥ 1). Reaching it is not an
     /// error: the step reports `poisson_converged = false`.
     pub max_iterations: usize,
-    /// Wall condition of every solid face (domain walls and obstacles): `"no_slip"` (default) or
-    /// `"free_slip"`.
-    pub wall: WallKind,
+    /// Wall condition of every solid face (domain walls and obstacles): `"no_slip"` or
+    /// `"free_slip"`. Left out: no-slip in mode `mac`; in mode `mixed` free-slip, the condition
+    /// of the SPH particles' walls, so the grid and the particles feel the same walls (a
+    /// no-slip grid under free-slip particles slowed a sloshing wave by 8 %).
+    pub wall: Option<WallKind>,
     /// Per-face overrides of `wall` for the domain box: `[mac.walls]` with `x_min`, `x_max`,
     /// `y_min`, `y_max` (top), `z_min`, `z_max`.
     pub walls: WallOverrides,
@@ -104,7 +106,7 @@ impl Default for MacParams {
             tolerance: 1e-6,
             sor_omega: 1.7,
             max_iterations: 10_000,
-            wall: WallKind::NoSlip,
+            wall: None,
             walls: WallOverrides::default(),
             lid_velocity: [0.0; 3],
             cfl: 0.5,
@@ -197,8 +199,13 @@ impl MacParams {
         Ok(())
     }
 
+    /// The wall condition of every face without an override (no-slip when not given).
+    pub fn solid_wall(&self) -> WallKind {
+        self.wall.unwrap_or(WallKind::NoSlip)
+    }
+
     /// The wall condition of domain face `axis` (0 x, 1 y, 2 z), `side` (0 min, 1 max).
     pub fn wall_kind(&self, axis: usize, side: usize) -> WallKind {
-        self.walls.get(axis, side).unwrap_or(self.wall)
+        self.walls.get(axis, side).unwrap_or(self.solid_wall())
     }
 }

@@ -36,7 +36,7 @@ pub(crate) fn wall_condition(
             };
             (kind == WallKind::FreeSlip, wall_vel)
         }
-        None => (params.wall == WallKind::FreeSlip, 0.0),
+        None => (params.solid_wall() == WallKind::FreeSlip, 0.0),
     }
 }
 

@@ -202,6 +202,9 @@ pub struct ParticleParams {
     /// Smoothing length `h`, metres; the kernel's support is `2h`. Default `1.2 × spacing`.
     #[serde(default)]
     pub h: Option<f32>,
+    /// The smoothing kernel's shape. Default the paper's spiky kernel (eq. 7).
+    #[serde(default)]
+    pub kernel: crate::sph::kernel::Shape,
     /// Reorder particles by neighbour cell every this many steps (cache locality). Default 20.
     #[serde(default = "default_reorder_every")]
     pub reorder_every: u32,

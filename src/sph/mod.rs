@@ -72,6 +72,9 @@ pub struct SphScratch {
     out: Vec<Vec4>,
     /// The walls' kernel gradient `Σ_b ψ ∇W_ib` in grid order.
     wall_grad: Vec<Vec3>,
+    /// `∇p/ρ` the walls extrapolate each particle's pressure with, in grid order: gathered from
+    /// the last pass, overwritten by this one (see [`WallPressure`]).
+    wall_slope: Vec<Vec3A>,
     /// XSPH velocity corrections in grid order; empty unless a pair term smooths velocities.
     smooth: Vec<Vec3A>,
 }
@@ -130,19 +133,21 @@ pub fn gather(grid: &NeighbourGrid, p: &Particles, s: &mut SphScratch) {
     s.treated.resize(n, false);
     s.out.resize(n, Vec4::ZERO);
     s.wall_grad.resize(n, Vec3::ZERO);
+    s.wall_slope.resize(n, Vec3A::ZERO);
     s.pos
         .par_iter_mut()
         .zip(s.vel.par_iter_mut())
         .zip(s.rho.par_iter_mut().zip(s.treated.par_iter_mut()))
-        .zip(grid.sorted.par_iter())
+        .zip(grid.sorted.par_iter().zip(s.wall_slope.par_iter_mut()))
         .with_min_len(2048)
-        .for_each(|(((pos, vel), (rho, treated)), &i)| {
+        .for_each(|(((pos, vel), (rho, treated)), (&i, slope))| {
             let i = i as usize;
             let r = p.rho[i];
             *pos = p.x[i].extend(p.p[i] / (r * r));
             *vel = p.v[i].extend(p.mass[i]);
             *rho = r;
             *treated = p.class[i].is_sph_treated();
+            *slope = Vec3A::from(p.wall_slope[i]);
         });
 }
 
@@ -337,7 +342,7 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
         wall: wall_term,
     } = terms;
     let k = *hood.kernel;
-    let wall_gravity = Vec3A::from(hood.walls.gravity);
+    let gravity = Vec3A::from(hood.walls.gravity);
     let press_floor = if hood.walls.clamp_negative {
         0.0
     } else {
@@ -350,20 +355,23 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
         treated,
         out,
         wall_grad,
+        wall_slope,
         smooth,
     } = scratch;
     let (pos, vel, rho, treated) = (&*pos, &*vel, &*rho, &*treated);
     let sorted = &grid.sorted;
     let n = out.len();
     assert!(sorted.len() == n && wall_grad.len() == n && pos.len() == n && treated.len() == n);
+    assert!(wall_slope.len() == n);
     if T::SMOOTHS {
         smooth.resize(n, Vec3A::ZERO);
     }
     // Without a smoothing term the pass writes no correction (`smooth` stays empty).
     let smooth_out = DisjointWrites::new(smooth);
     let (out, wall_grad) = (DisjointWrites::new(out), DisjointWrites::new(wall_grad));
-    // SAFETY (every `at` below): `ki < n`, the length of `out`, `wall_grad` and (when written)
-    // `smooth`, and each call of `body` has its own `ki`.
+    let wall_slope = DisjointWrites::new(wall_slope);
+    // SAFETY (every `at` below): `ki < n`, the length of `out`, `wall_grad`, `wall_slope` and
+    // (when written) `smooth`, and each call of `body` has its own `ki`.
     let body = |ki: usize| {
         let pi4 = pos[ki];
         let xi = Vec3A::from_vec4(pi4);
@@ -378,6 +386,8 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
         let vi4 = vel[ki];
         let vi = Vec3A::from_vec4(vi4);
         let rho_i = rho[ki];
+        // The pressure part of the acceleration (fluid and walls), apart from the pair terms.
+        let mut acc_p = Vec3A::ZERO;
         let mut acc = Vec3A::ZERO;
         let mut drho = 0.0f32;
         let mut dv = Vec3A::ZERO;
@@ -394,7 +404,7 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
                 let vj4 = vel[j];
                 let m_j = vj4.w;
                 let v = vi - Vec3A::from_vec4(vj4);
-                acc -= grad * (m_j * (press_i + pj4.w));
+                acc_p -= grad * (m_j * (press_i + pj4.w));
                 let rho_j = rho[j];
                 drho += m_j * v.dot(grad) + diffusion.rate(d, r2, grad, rho_i, rho_j, m_j);
                 let pair = Pair {
@@ -418,9 +428,11 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
         if T::SMOOTHS {
             unsafe { *smooth_out.at(ki) = dv };
         }
-        // Walls: the particle's mirror image (its pressure extrapolated hydrostatically to
-        // the wall particle, mirrored normal velocity). The continuity term
+        // Walls: the particle's mirror image (its pressure extrapolated to the wall particle
+        // along the last pass's slope, mirrored normal velocity). The continuity term
         // `Σ_b ψ (2 v_i)·∇W_ib` is left to the integrator as `2 v·Σ_b ψ ∇W_ib`.
+        // SAFETY: see above; this `ki`'s slot is read here and written only below.
+        let slope = unsafe { *wall_slope.at(ki) };
         let mut wg = Vec3A::ZERO;
         boundary
             .grid
@@ -433,9 +445,9 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
                     }
                     let r = r2.sqrt();
                     let grad = d * k.grad_factor(r);
-                    // p_b/ρ_i² with p_b = p_i + ρ_i·g·(x_b − x_i), floored as the fluid's is.
-                    let press_b = (press_i - wall_gravity.dot(d) / rho_i).max(press_floor);
-                    acc -= grad * (b.w * (press_i + press_b));
+                    // p_b/ρ_i² with p_b = p_i + ρ_i·e_i·(x_b − x_i), floored as the fluid's is.
+                    let press_b = (press_i - slope.dot(d) / rho_i).max(press_floor);
+                    acc_p -= grad * (b.w * (press_i + press_b));
                     wg += grad * b.w;
                     acc += wall_term.accel(&Pair {
                         d,
@@ -452,8 +464,9 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
                 }
             });
         unsafe {
-            *out.at(ki) = Vec3::from(acc).extend(drho);
+            *out.at(ki) = Vec3::from(acc + acc_p).extend(drho);
             *wall_grad.at(ki) = Vec3::from(wg);
+            *wall_slope.at(ki) = WallPressure::slope(gravity, slope, acc_p, wg);
         }
     };
     let list = match share {
@@ -488,15 +501,61 @@ pub fn scatter(grid: &NeighbourGrid, scratch: &SphScratch, particles: &mut Parti
         &mut particles.wall_grad,
         |g, w| *g = *w,
     );
+    scatter_to_sph_treated(
+        sorted,
+        &scratch.wall_slope,
+        class,
+        &mut particles.wall_slope,
+        |e, s| *e = Vec3::from(*s),
+    );
 }
 
-/// How a wall particle takes its pressure from the fluid particle it acts on.
+/// How a wall particle takes its pressure from the fluid particle it acts on: extrapolated
+/// from the particle along the liquid's pressure gradient, `p_b = p_i + ρ_i·e_i·(x_b − x_i)`,
+/// `e_i = ∇p/ρ`. Along the wall `e_i` is the particle's own pressure acceleration of the last
+/// pass with its sign turned (`∇p/ρ = −a_p`); across the wall it is gravity's component, the
+/// gradient a resting, free-slip wall has (no normal acceleration there). The wall normal is
+/// that of the walls' kernel gradient `Σ_b ψ ∇W_ib`; a particle without wall neighbours keeps
+/// `e = g`. `e_i` follows each pass's estimate with a lag of [`WallPressure::FOLLOW`]: the
+/// estimate contains the wall's own share of the last pass, and taken raw its particle-scale
+/// acoustic noise fed back through the walls until the inviscid hard case
+/// (`scenes/hard/low_viscosity.toml`) blew up. With `e = g` everywhere (hydrostatic mirroring) a wall carries no pressure
+/// gradient along itself, so its share of every kernel sum weakens the horizontal pressure
+/// force of a wave: a quasi-2D tank two particles thick rang 17 % slow, four thick 6.5 %.
 #[derive(Clone, Copy, Debug)]
 pub struct WallPressure {
-    /// Gravity, m/s² (zero without gravity): `p_b = p_i + ρ_i·g·(x_b − x_i)`.
+    /// Gravity, m/s² (zero without gravity).
     pub gravity: Vec3,
     /// Floor wall pressures at zero (no tension).
     pub clamp_negative: bool,
+}
+
+impl WallPressure {
+    /// The share of a pass's estimate that `e_i` takes each pass (a lag of about ten passes,
+    /// a few milliseconds: nothing against a wave's period, much against acoustic noise).
+    pub const FOLLOW: f32 = 0.1;
+
+    /// The largest gradient along a wall the walls carry, as a multiple of `|g|`: a sloshing
+    /// wave's is a few tenths of it; a column released against a wall has steeper ones, and
+    /// there the walls' share does work the continuity equation does not account for (its
+    /// wall term mirrors the normal velocity only): uncapped, three violent hard cases
+    /// created 0.10–0.12 % of their energy.
+    pub const ALONG_MAX: f32 = 0.5;
+
+    /// `e_i` for the next pass from its last value `old`, this pass's pressure acceleration
+    /// `acc_p` and the walls' kernel gradient `wall_grad` (zero without wall neighbours).
+    #[inline(always)]
+    fn slope(gravity: Vec3A, old: Vec3A, acc_p: Vec3A, wall_grad: Vec3A) -> Vec3A {
+        let n2 = wall_grad.length_squared();
+        if n2 <= 0.0 {
+            return gravity;
+        }
+        let n = wall_grad * n2.sqrt().recip();
+        let along =
+            (-acc_p - n * (-acc_p).dot(n)).clamp_length_max(Self::ALONG_MAX * gravity.length());
+        let estimate = along + n * gravity.dot(n);
+        old + (estimate - old) * Self::FOLLOW
+    }
 }
 
 /// Bring results computed in grid order back to particle order: for every SPH-treated particle

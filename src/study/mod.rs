@@ -52,6 +52,8 @@ pub enum Setting {
     MaxDt(f32),
     /// SPH's numerical speed of sound, m/s.
     SoundSpeed(f32),
+    /// The smoothing kernel's shape (`particles.kernel`).
+    Kernel(crate::sph::kernel::Shape),
     /// The mixed model's band: following the surface (`[mixed.follow]` with its defaults
     /// unless the scene gives its own) or held at `l`.
     Band(bool),
@@ -71,6 +73,7 @@ impl Setting {
             Setting::Cfl(_) => "cfl",
             Setting::MaxDt(_) => "max_dt",
             Setting::SoundSpeed(_) => "speed_of_sound",
+            Setting::Kernel(_) => "kernel",
             Setting::Band(_) => "band",
         }
     }
@@ -88,6 +91,7 @@ impl Setting {
             Setting::Cfl(c) => format!("{c}"),
             Setting::MaxDt(d) => format!("{d:e}"),
             Setting::SoundSpeed(c) => format!("{c}"),
+            Setting::Kernel(k) => k.name().to_string(),
             Setting::Band(true) => "follow".to_string(),
             Setting::Band(false) => "fixed".to_string(),
         }
@@ -130,6 +134,7 @@ impl Setting {
                 spec.fluid.speed_of_sound = Some(c);
                 spec.fluid.p0 = None;
             }
+            Setting::Kernel(k) => spec.particles.kernel = k,
             Setting::Band(follow) => {
                 if let Some(m) = spec.mixed.as_mut() {
                     m.follow = follow.then(|| m.follow.unwrap_or_default());
@@ -223,6 +228,7 @@ pub fn describe(spec: &SceneSpec) -> Vec<(&'static str, String)> {
         ("mode", spec.mode.name().to_string()),
         ("spacing", format!("{}", spec.particles.spacing)),
         ("h", format!("{}", spec.particles.h())),
+        ("kernel", spec.particles.kernel.name().to_string()),
         (
             "cell_size",
             opt(

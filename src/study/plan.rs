@@ -3,6 +3,7 @@
 
 use crate::mac::PoissonSolver;
 use crate::scene::Mode as SolverMode;
+use crate::sph::kernel::Shape;
 
 use super::measure::Kind;
 use super::{Setting, Study};
@@ -99,6 +100,11 @@ pub fn studies(quick: bool) -> Vec<Study> {
                 base: list(&[Spacing(0.01)]),
                 sweeps: vec![
                     list(&[Spacing(0.02), Spacing(0.01), Spacing(0.0067)]),
+                    list(&[
+                        Kernel(Shape::Spiky),
+                        Kernel(Shape::Wendland),
+                        Kernel(Shape::CubicSpline),
+                    ]),
                     list(&[Cfl(0.15), Cfl(0.25), Cfl(0.3)]),
                     list(&[SoundSpeed(10.0), SoundSpeed(20.0), SoundSpeed(40.0)]),
                 ],
@@ -117,6 +123,11 @@ pub fn studies(quick: bool) -> Vec<Study> {
                 base: list(&[Spacing(A / 10.0), MaxDt(1e-3)]),
                 sweeps: vec![
                     list(&[Spacing(A / 10.0), Spacing(A / 15.0), Spacing(A / 20.0)]),
+                    list(&[
+                        Kernel(Shape::Spiky),
+                        Kernel(Shape::Wendland),
+                        Kernel(Shape::CubicSpline),
+                    ]),
                     list(&[Cfl(0.15), Cfl(0.25), Cfl(0.3)]),
                     list(&[SoundSpeed(10.0), SoundSpeed(20.0), SoundSpeed(30.0)]),
                 ],
