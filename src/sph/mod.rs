@@ -518,8 +518,8 @@ pub fn scatter(grid: &NeighbourGrid, scratch: &SphScratch, particles: &mut Parti
 /// that of the walls' kernel gradient `Σ_b ψ ∇W_ib`; a particle without wall neighbours keeps
 /// `e = g`. `e_i` follows each pass's estimate with a lag of [`WallPressure::FOLLOW`]: the
 /// estimate contains the wall's own share of the last pass, and taken raw its particle-scale
-/// acoustic noise fed back through the walls until the inviscid hard case
-/// (`scenes/hard/low_viscosity.toml`) blew up. With `e = g` everywhere (hydrostatic mirroring) a wall carries no pressure
+/// acoustic noise feeds back through the walls. Its departure from hydrostatics along the wall
+/// is capped at [`WallPressure::ALONG_MAX`]; without gravity it is zero (plain mirroring). With `e = g` everywhere (hydrostatic mirroring) a wall carries no pressure
 /// gradient along itself, so its share of every kernel sum weakens the horizontal pressure
 /// force of a wave: a quasi-2D tank two particles thick rang 17 % slow, four thick 6.5 %.
 #[derive(Clone, Copy, Debug)]
@@ -531,19 +531,22 @@ pub struct WallPressure {
 }
 
 impl WallPressure {
-    /// The share of a pass's estimate that `e_i` takes each pass (a lag of about ten passes,
-    /// a few milliseconds: nothing against a wave's period, much against acoustic noise).
-    pub const FOLLOW: f32 = 0.1;
+    /// The share of a pass's estimate that `e_i` takes each pass: a lag of about fifty passes,
+    /// some ten milliseconds, nothing against a wave's period, much against the acoustic noise
+    /// of each pass (followed ten times faster, the capped slope clipped that noise and the
+    /// tank's period moved by 1–2 %).
+    pub const FOLLOW: f32 = 0.02;
 
-    /// The largest gradient along a wall the walls carry, as a multiple of `|g|`: a sloshing
-    /// wave's is a few tenths of it; a column released against a wall has steeper ones, and
-    /// there the walls' share does work the continuity equation does not account for (its
-    /// wall term mirrors the normal velocity only): uncapped, three violent hard cases
-    /// created 0.10–0.12 % of their energy.
+    /// The largest departure from the hydrostatic gradient along a wall that the walls carry,
+    /// as a multiple of `|g|`: a sloshing wave's is a few hundredths to tenths of it; a column
+    /// released against a wall has steeper ones, and there the walls' share does work the
+    /// continuity equation does not account for (its wall term mirrors the normal velocity
+    /// only): uncapped, three violent hard cases created 0.10–0.12 % of their energy.
     pub const ALONG_MAX: f32 = 0.5;
 
     /// `e_i` for the next pass from its last value `old`, this pass's pressure acceleration
-    /// `acc_p` and the walls' kernel gradient `wall_grad` (zero without wall neighbours).
+    /// `acc_p` (so `−acc_p` is this pass's `∇p/ρ`) and the walls' kernel gradient `wall_grad`
+    /// (zero without wall neighbours).
     #[inline(always)]
     fn slope(gravity: Vec3A, old: Vec3A, acc_p: Vec3A, wall_grad: Vec3A) -> Vec3A {
         let n2 = wall_grad.length_squared();
@@ -551,10 +554,11 @@ impl WallPressure {
             return gravity;
         }
         let n = wall_grad * n2.sqrt().recip();
-        let along =
-            (-acc_p - n * (-acc_p).dot(n)).clamp_length_max(Self::ALONG_MAX * gravity.length());
-        let estimate = along + n * gravity.dot(n);
-        old + (estimate - old) * Self::FOLLOW
+        // Follow the estimate, then cap its departure from hydrostatics along the wall (after
+        // the lag, so that the cap bounds a lasting gradient, not each pass's noise).
+        let departure = old + (-acc_p - old) * Self::FOLLOW - gravity;
+        let along = departure - n * departure.dot(n);
+        gravity + along.clamp_length_max(Self::ALONG_MAX * gravity.length())
     }
 }
 
