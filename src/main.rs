@@ -62,7 +62,8 @@ struct StudyArgs {
     /// Tiny resolutions and short times: a smoke check of the whole pipeline (minutes).
     #[arg(long)]
     quick: bool,
-    /// Folder of the published reference data (default: ../shared/reference beside the crate).
+    /// Folder of published reference data to use instead of the copies built into macsph
+    /// (files named as in the repository's tests/reference).
     #[arg(long, value_name = "DIR")]
     reference: Option<PathBuf>,
 }
@@ -243,7 +244,7 @@ fn study(args: &StudyArgs) -> anyhow::Result<()> {
         references: args
             .reference
             .clone()
-            .map_or_else(References::beside_crate, |dir| References { dir }),
+            .map_or(References::Embedded, References::Dir),
     };
     let t0 = std::time::Instant::now();
     let results = macsph::study::run_and_write(&opts, &mut |r| match &r.outcome {

@@ -86,7 +86,7 @@ fn cavity(n: usize, ghia: &Ghia, verbose: bool) -> f64 {
 /// like `h^1.5` from 16 × 16 to 32 × 32 (the scheme is second order in space: measured ×4).
 #[test]
 fn lid_driven_cavity_re100_matches_ghia() {
-    let ghia = References::beside_crate()
+    let ghia = References::in_repo()
         .ghia_re100()
         .unwrap_or_else(|e| panic!("{e:#}"));
     assert!(ghia.u.len() >= 10, "too few reference points");

@@ -3,7 +3,7 @@
 //! pure-SPH run) beside what it cost in wall time; written out as a CSV, a Markdown table, PNG
 //! charts of error against cost and a Rerun recording of the charts.
 //!
-//! - [`reference`]: loading `../shared/reference/*.csv`;
+//! - [`reference`]: loading the published reference data (embedded, or from a folder);
 //! - [`errors`]: the error measures, pure functions of sampled series;
 //! - [`measure`]: running one configuration of a scene and measuring it;
 //! - [`plan`]: which scenes and knob values the full and the quick study sweep;
@@ -363,6 +363,9 @@ pub fn run_and_write(
             plan::NAMES.join(", ")
         );
     }
+    // A bad reference folder fails here, in a second, not as a failed run per sweep.
+    opts.references.martin_moyce()?;
+    opts.references.ghia_re100()?;
     let studies: Vec<Study> = plan::studies(opts.quick)
         .into_iter()
         .filter(|s| opts.names.is_empty() || opts.names.iter().any(|n| n == s.name))

@@ -1,5 +1,6 @@
-//! Published reference data (`../shared/reference/*.csv`): loading, with errors that name the
-//! file and the line.
+//! Published reference data (`tests/reference/*.csv`, whose README gives each file's source):
+//! loading, with errors that name the file and the line. The files are embedded in the binary,
+//! so an installed `macsph study` needs nothing beside it; a folder can override them.
 
 use std::path::{Path, PathBuf};
 
@@ -88,30 +89,61 @@ pub struct Ghia {
     pub v: Vec<(f64, f64)>,
 }
 
-/// The folder of published reference data.
-#[derive(Clone, Debug)]
-pub struct References {
-    pub dir: PathBuf,
+/// The reference files, by name, as embedded at build time from `tests/reference/`.
+pub const EMBEDDED: &[(&str, &str)] = &[
+    (
+        "martin_moyce_1952_front.csv",
+        include_str!("../../tests/reference/martin_moyce_1952_front.csv"),
+    ),
+    (
+        "martin_moyce_1952_height.csv",
+        include_str!("../../tests/reference/martin_moyce_1952_height.csv"),
+    ),
+    (
+        "ghia_1982_re100.csv",
+        include_str!("../../tests/reference/ghia_1982_re100.csv"),
+    ),
+];
+
+/// Where the published reference data is read from.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum References {
+    /// The copies embedded in the binary ([`EMBEDDED`]).
+    #[default]
+    Embedded,
+    /// A folder holding files of the same names.
+    Dir(PathBuf),
 }
 
 impl References {
-    /// `../shared/reference` beside the crate's own folder.
-    pub fn beside_crate() -> References {
-        References {
-            dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference"),
-        }
+    /// The repository's own folder, `tests/reference`, as found at build time (for the tests,
+    /// which check the files themselves; an installed binary uses [`References::Embedded`]).
+    pub fn in_repo() -> References {
+        References::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference"))
     }
 
-    fn table(&self, name: &str) -> anyhow::Result<Table> {
-        let path = self.dir.join(name);
-        if !path.exists() {
-            anyhow::bail!(
-                "reference data {} is missing (the folder of published references must be {})",
-                path.display(),
-                self.dir.display()
-            );
+    /// The named table, parsed.
+    pub fn table(&self, name: &str) -> anyhow::Result<Table> {
+        match self {
+            References::Embedded => {
+                let (_, text) = EMBEDDED.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+                    anyhow::anyhow!("no reference data {name} is built into this binary")
+                })?;
+                Table::parse(Path::new(&format!("{name} (built in)")), text)
+            }
+            References::Dir(dir) => {
+                let path = dir.join(name);
+                if !path.exists() {
+                    anyhow::bail!(
+                        "reference data {} is missing (the folder given for the published \
+                         references is {})",
+                        path.display(),
+                        dir.display()
+                    );
+                }
+                Table::load(&path)
+            }
         }
-        Table::load(&path)
     }
 
     pub fn martin_moyce(&self) -> anyhow::Result<MartinMoyce> {

@@ -12,15 +12,15 @@ pub fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
-/// The published reference data beside the repository, failing clearly when it is missing.
+/// The published reference data in the repository (`tests/reference`).
 pub fn references() -> References {
-    let refs = References::beside_crate();
+    let dir = repo("tests/reference");
     assert!(
-        refs.dir.exists(),
-        "reference data {} is missing (the shared/ folder must sit beside the repository)",
-        refs.dir.display()
+        dir.is_dir(),
+        "reference data folder {} is missing",
+        dir.display()
     );
-    refs
+    References::Dir(dir)
 }
 
 /// Load a bundled scene.
