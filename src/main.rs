@@ -34,7 +34,7 @@ enum Command {
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// Solver mode, overriding the scene's.
+        /// Solver mode (default: the scene's `mode`).
         #[arg(long, value_enum)]
         mode: Option<Mode>,
     },
@@ -43,7 +43,7 @@ enum Command {
     Explain {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// Solver mode, overriding the scene's.
+        /// Solver mode (default: the scene's `mode`).
         #[arg(long, value_enum)]
         mode: Option<Mode>,
     },
@@ -72,16 +72,18 @@ struct StudyArgs {
 struct RunArgs {
     /// The scene file (TOML).
     scene: PathBuf,
-    /// Solver mode, overriding the scene's.
+    /// Solver mode (default: the scene's `mode`).
     #[arg(long, value_enum)]
     mode: Option<Mode>,
     /// Simulated time to stop at, seconds (default: the scene's `time.end`).
     #[arg(long, value_name = "SECONDS")]
     until: Option<f64>,
-    /// Stop after this many steps.
+    /// Stop after this many steps (default: no limit; the run ends at --until or the scene's
+    /// `time.end`).
     #[arg(long, value_name = "N")]
     steps: Option<u64>,
-    /// Write one CSV row of metrics per step.
+    /// Write one CSV row of metrics per step (SI units: seconds, metres, joules; the columns are
+    /// listed in docs/outputs.md).
     #[arg(long, value_name = "FILE.csv")]
     metrics: Option<PathBuf>,
     /// No progress bar and no summary.
@@ -111,19 +113,23 @@ fn load(path: &Path, mode: Option<Mode>) -> anyhow::Result<World> {
 }
 
 fn check(path: &Path, mode: Option<Mode>) -> anyhow::Result<()> {
+    use std::fmt::Write;
     let world = load(path, mode)?;
     let spec = &world.scene.spec;
-    println!(
+    let mut out = String::new();
+    writeln!(
+        out,
         "scene {} ({}), mode {}",
         world.scene.name,
         path.display(),
         world.mode.name()
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "particles: {} fluid, {} wall",
         world.len(),
         world.boundary.len()
-    );
+    )?;
     for (k, name) in world.sets.iter().enumerate() {
         let n = world
             .particles
@@ -131,23 +137,36 @@ fn check(path: &Path, mode: Option<Mode>) -> anyhow::Result<()> {
             .iter()
             .filter(|m| *m & (1u64 << k) != 0)
             .count();
-        println!("  set {name}: {n} particles");
+        writeln!(out, "  set {name}: {n} particles")?;
     }
-    println!(
+    writeln!(
+        out,
         "spacing {} m, h {} m (support {} m), c0 {} m/s, P0 {:.1} Pa",
         world.params.spacing, world.kernel.h, world.kernel.support, world.params.c0, world.tait.p0
-    );
+    )?;
     let dt = world
         .params
         .max_dt
         .min(world.params.cfl * world.kernel.h / world.params.c0);
-    println!(
+    writeln!(
+        out,
         "estimated dt {dt:.3e} s (acoustic limit at rest), about {:.0} steps to t = {} s",
         spec.time.end / dt as f64,
         spec.time.end
-    );
-    print!("{}", world.plan());
-    Ok(())
+    )?;
+    write!(out, "{}", world.plan())?;
+    emit(&out)
+}
+
+/// Write `text` to standard output. A reader that has gone (`macsph check … | head -3`) ends
+/// the output quietly, as `cat` does; any other failure is an error.
+fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r.map_err(|e| anyhow::anyhow!("cannot write to standard output: {e}")),
+    }
 }
 
 /// Set `stop` on the first Ctrl-C (SIGINT); exit at once on the second. The signal is taken
@@ -179,6 +198,13 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
     }
     if let Some(o) = stream::open(&args.stream)? {
         outputs.push(o);
+    }
+    if outputs.is_empty() {
+        eprintln!(
+            "warning: {}: no output asked for, so the run keeps nothing; give --save FILE.rrd, \
+             --serve, --connect, --spawn or --metrics FILE.csv",
+            args.scene.display()
+        );
     }
     // Live control: the console and the TCP port feed one channel the run drains each step.
     if args.paused && !args.console && args.control.is_none() {
@@ -280,7 +306,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_scene(args),
         Command::Check { scene, mode } => check(scene, *mode),
         Command::Explain { scene, mode } => {
-            load(scene, *mode).map(|world| print!("{}", world.plan()))
+            load(scene, *mode).and_then(|world| emit(&world.plan().to_string()))
         }
         Command::Study(args) => study(args),
     };
