@@ -1,7 +1,8 @@
 //! What recording costs at the paper's scale (~71k particles): the simulation thread's share
 //! (the snapshot copy and hand-over), the recorder's throughput, the `.rrd` bytes per frame and
 //! per particle, and the slow-down of a CPU-bound stand-in for the simulation when a frame is
-//! saved every few hundred milliseconds. `cargo bench --bench stream_cost`.
+//! saved every few hundred milliseconds, with the per-point data (`--point-details`, on by
+//! default) and without. `cargo bench --bench stream_cost`.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -81,31 +82,42 @@ fn recording_71k_particles() {
 
     // The simulation thread's share with the recorder never in the way (drop-oldest, deep
     // queue): the copy and the hand-over only.
-    let copy = save_run(
-        &StreamArgs {
-            save: Some(tmp("copy.rrd")),
-            stream_policy: Some(StreamPolicy::DropOldest),
-            stream_queue: 64,
-            ..StreamArgs::default()
-        },
-        &frames,
-    );
-    let per_call_ms = copy.frame_calls.as_secs_f64() * 1e3 / nf;
-    println!(
-        "sim-thread cost of frame(): {per_call_ms:.2} ms a frame on average, worst {:.2} ms",
-        copy.worst_call.as_secs_f64() * 1e3
-    );
+    for details in [Switch::On, Switch::Off] {
+        let copy = save_run(
+            &StreamArgs {
+                save: Some(tmp("copy.rrd")),
+                stream_policy: Some(StreamPolicy::DropOldest),
+                stream_queue: 64,
+                point_details: details,
+                ..StreamArgs::default()
+            },
+            &frames,
+        );
+        let per_call_ms = copy.frame_calls.as_secs_f64() * 1e3 / nf;
+        println!(
+            "point details {details:?}: sim-thread cost of frame(): {per_call_ms:.2} ms a frame on \
+             average, worst {:.2} ms",
+            copy.worst_call.as_secs_f64() * 1e3
+        );
+    }
 
     // Recorder throughput and file size, block policy (every frame written).
-    for (label, arrows) in [
-        ("with arrows (≤20k)", Switch::On),
-        ("without arrows", Switch::Off),
+    for (label, arrows, details) in [
+        ("with arrows (≤20k), point details", Switch::On, Switch::On),
+        (
+            "with arrows (≤20k), no point details",
+            Switch::On,
+            Switch::Off,
+        ),
+        ("without arrows, point details", Switch::Off, Switch::On),
+        ("without arrows, no point details", Switch::Off, Switch::Off),
     ] {
-        let path = tmp(&format!("size-{arrows:?}.rrd"));
+        let path = tmp(&format!("size-{arrows:?}-{details:?}.rrd"));
         let r = save_run(
             &StreamArgs {
                 save: Some(path.clone()),
                 arrows,
+                point_details: details,
                 ..StreamArgs::default()
             },
             &frames,
@@ -121,7 +133,7 @@ fn recording_71k_particles() {
         );
         let s = stream::decode_rrd(&path).unwrap();
         assert_eq!(s.entity("fluid/sph").unwrap().frames("step"), frames.len());
-        assert!(per_frame / (N as f64) < 40.0, "{per_frame} bytes a frame");
+        assert!(per_frame / (N as f64) < 60.0, "{per_frame} bytes a frame");
     }
 }
 
@@ -174,6 +186,14 @@ fn busy_simulation_with_and_without_sinks() {
     .unwrap()
     .unwrap();
     let saved = simulate(saving.as_mut(), &frames, steps);
+    let mut bare = stream::open(&StreamArgs {
+        save: Some(tmp("busy-bare.rrd")),
+        point_details: Switch::Off,
+        ..StreamArgs::default()
+    })
+    .unwrap()
+    .unwrap();
+    let saved_bare = simulate(bare.as_mut(), &frames, steps);
     let mut serving = stream::open(&StreamArgs {
         serve: Some(format!(
             "127.0.0.1:{}",
@@ -191,12 +211,14 @@ fn busy_simulation_with_and_without_sinks() {
     let slow = |d: Duration| 100.0 * (d.as_secs_f64() / base.as_secs_f64() - 1.0);
     println!(
         "{} frames of 71k particles, one every {:.0} ms of work: no sink {:.2} s, --save {:.2} s \
-         ({:+.1} %), --serve {:.2} s ({:+.1} %)",
+         ({:+.1} %; {:.2} s, {:+.1} % with --point-details off), --serve {:.2} s ({:+.1} %)",
         frames.len(),
         steps as f64 * step.as_secs_f64() * 1e3,
         base.as_secs_f64(),
         saved.as_secs_f64(),
         slow(saved),
+        saved_bare.as_secs_f64(),
+        slow(saved_bare),
         served.as_secs_f64(),
         slow(served)
     );

@@ -60,6 +60,13 @@ pub struct Frame {
     pub positions: Vec<[f32; 3]>,
     /// Velocities, m/s (empty when no observer asked for them).
     pub velocities: Vec<[f32; 3]>,
+    /// Stable particle ids (a particle keeps its id when the storage is re-sorted; blow-up
+    /// reports name it).
+    pub ids: Vec<u32>,
+    /// Densities, kg/m³.
+    pub densities: Vec<f32>,
+    /// Pressures, Pa.
+    pub pressures: Vec<f32>,
     /// Class of each particle.
     pub classes: Vec<ParticleClass>,
     /// Bit `k` set when the particle belongs to set `k` of [`RunInfo::sets`].

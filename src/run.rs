@@ -93,6 +93,9 @@ pub fn frame(world: &World, with_velocities: bool) -> Frame {
         } else {
             Vec::new()
         },
+        ids: p.id.clone(),
+        densities: p.rho.clone(),
+        pressures: p.p.clone(),
         classes: p.class.clone(),
         set_bits: p.sets.clone(),
         layers: world.layers(),

@@ -152,7 +152,7 @@ fn arrow_stride_and_limit_thin_the_arrows() {
         save: Some(path.clone()),
         arrow_stride: 3,
         arrow_limit: 100,
-        point_details: true,
+        point_details: stream::Switch::On,
         color_by: stream::ColorBy::Speed,
         mac_stride: 3,
         ..StreamArgs::default()
@@ -170,13 +170,22 @@ fn arrow_stride_and_limit_thin_the_arrows() {
     assert_eq!(arrows.values().copied().collect::<Vec<_>>(), vec![50, 100]);
     // Per-point details and colours ride along with the positions.
     let sph = s.entity("fluid/sph").unwrap();
-    for c in ["index", "speed", "Points3D:colors"] {
+    for c in [
+        "id",
+        "speed",
+        "density",
+        "pressure",
+        "sets",
+        "Points3D:colors",
+    ] {
         assert!(sph.temporal_components.contains(c), "{c}: {sph:?}");
     }
     let rows: Vec<_> = sph.rows.iter().filter(|r| !r.is_static).collect();
     assert_eq!(rows.len(), 2);
     for row in rows {
-        assert_eq!(row.counts["index"], row.counts["Points3D:positions"]);
+        for c in ["id", "density", "pressure", "sets"] {
+            assert_eq!(row.counts[c], row.counts["Points3D:positions"], "{c}");
+        }
         assert_eq!(
             row.counts["Points3D:colors"],
             row.counts["Points3D:positions"]

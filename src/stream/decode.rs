@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use anyhow::Context as _;
-use rerun::external::arrow::array::Array as _;
+use rerun::external::arrow::array::{Array as _, Float32Array, StringArray, UInt32Array};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use rerun::{Component as _, Loggable as _};
@@ -22,6 +22,13 @@ pub struct RowSummary {
     pub texts: Vec<String>,
     /// Scalar components' values.
     pub scalars: Vec<f64>,
+    /// Point positions (`Points3D:positions`), metres.
+    pub positions: Vec<[f32; 3]>,
+    /// Values of untyped numeric components (the per-point `id`, `density`, `pressure`,
+    /// `speed`), by component.
+    pub numbers: BTreeMap<String, Vec<f64>>,
+    /// Values of untyped string components (the per-point `sets`), by component.
+    pub strings: BTreeMap<String, Vec<String>>,
 }
 
 /// What one entity holds.
@@ -195,6 +202,7 @@ fn add_chunk(out: &mut RrdSummary, chunk: &Chunk) {
         .collect();
     let text_type = rerun::components::Text::name();
     let scalar_type = rerun::components::Scalar::name();
+    let position_type = rerun::components::Position3D::name();
     let mut rows: Vec<RowSummary> = (0..n)
         .map(|i| RowSummary {
             is_static,
@@ -235,6 +243,23 @@ fn add_chunk(out: &mut RrdSummary, chunk: &Chunk) {
             } else if ty == Some(scalar_type) {
                 if let Ok(values) = rerun::components::Scalar::from_arrow(&list.value(i)) {
                     row.scalars.extend(values.into_iter().map(|s| s.0 .0));
+                }
+            } else if ty == Some(position_type) {
+                if let Ok(values) = rerun::components::Position3D::from_arrow(&list.value(i)) {
+                    row.positions.extend(values.into_iter().map(|p| p.0 .0));
+                }
+            } else if ty.is_none() {
+                let values = list.value(i);
+                let any = values.as_any();
+                if let Some(a) = any.downcast_ref::<UInt32Array>() {
+                    let v = a.values().iter().map(|&x| x as f64).collect();
+                    row.numbers.insert(name.clone(), v);
+                } else if let Some(a) = any.downcast_ref::<Float32Array>() {
+                    let v = a.values().iter().map(|&x| x as f64).collect();
+                    row.numbers.insert(name.clone(), v);
+                } else if let Some(a) = any.downcast_ref::<StringArray>() {
+                    let v = a.iter().map(|s| s.unwrap_or("").to_owned()).collect();
+                    row.strings.insert(name.clone(), v);
                 }
             }
         }

@@ -4,7 +4,7 @@
 //! | entity | archetype | when |
 //! | --- | --- | --- |
 //! | `fluid` | `AnnotationContext` (class names and colours) | static |
-//! | `fluid/sph`, `fluid/mixa`, `fluid/mixb`, `fluid/mac` | `Points3D` (positions per frame; radius and class id static) | every frame |
+//! | `fluid/sph`, `fluid/mixa`, `fluid/mixb`, `fluid/mac` | `Points3D` (positions per frame; radius and class id static), with `id`, `speed`, `sets`, `density` and `pressure` per point (not with `--point-details off`; no density or pressure for MAC markers) | every frame |
 //! | `fluid/velocity` | `Arrows3D` coloured by speed | every frame, with `--arrows on` |
 //! | `grid/interface` | `Boxes3D`: three thin translucent slabs at the layer heights | frames with layers |
 //! | `grid/bounds` | `Boxes3D`: the MAC mesh's extent | frames with layers |

@@ -155,10 +155,19 @@ pub struct StreamArgs {
     #[arg(long, value_name = "M/S", help_heading = "Recording")]
     pub speed_max: Option<f32>,
 
-    /// Attach each particle's index and speed to its point (shown on hover); costs 4–8 bytes
-    /// a particle per frame.
-    #[arg(long, help_heading = "Recording")]
-    pub point_details: bool,
+    /// Attach to each point what the viewer shows on hover: the stable particle id, speed
+    /// (m/s, with velocities: arrows on or --color-by speed), the sets it belongs to, and for
+    /// SPH, MIXA and MIXB particles density (kg/m³) and pressure (Pa).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "on",
+        default_missing_value = "on",
+        num_args = 0..=1,
+        value_name = "on|off",
+        help_heading = "Recording"
+    )]
+    pub point_details: Switch,
 
     /// Log only every N-th MAC marker (`fluid/mac`), to keep recordings small.
     #[arg(
@@ -212,7 +221,7 @@ impl Default for StreamArgs {
             arrow_scale: r.arrow_scale,
             color_by: ColorBy::Class,
             speed_max: None,
-            point_details: false,
+            point_details: Switch::On,
             mac_stride: r.mac_stride,
             show_sets: false,
             force_scale: r.force_scale,
@@ -268,7 +277,7 @@ impl StreamArgs {
             arrow_scale: self.arrow_scale,
             color_by: self.color_by,
             speed_max: self.speed_max,
-            point_details: self.point_details,
+            point_details: self.point_details == Switch::On,
             mac_stride: self.mac_stride,
             show_sets: self.show_sets,
             force_scale: self.force_scale,

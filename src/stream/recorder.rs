@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context as _};
 use crossbeam_channel::{bounded, never, select, Receiver, Sender, TryRecvError, TrySendError};
-use rerun::external::arrow::array::{Float32Array, UInt32Array};
+use rerun::external::arrow::array::{Float32Array, StringArray, UInt32Array};
 use rerun::RecordingStream;
 
 use super::layout::{self, TIMELINE_SIM_TIME, TIMELINE_STEP};
@@ -64,8 +64,10 @@ pub struct RecorderOptions {
     pub color_by: ColorBy,
     /// Top of the speed colour map, m/s; `None` = the largest speed seen so far.
     pub speed_max: Option<f32>,
-    /// Attach each particle's index (and speed, when velocities are sent) to its point, so the
-    /// viewer shows them on hover/selection.
+    /// Attach to each point what the viewer shows when it is hovered or selected: the stable
+    /// particle `id`, `speed` (m/s, when velocities are sent), the `sets` it belongs to, and
+    /// for SPH, MIXA and MIXB particles `density` (kg/m³) and `pressure` (Pa). MAC markers
+    /// carry no density or pressure of their own (the grid holds the bulk's).
     pub point_details: bool,
     /// Log every `mac_stride`-th MAC marker only (the deep markers are many and rarely
     /// looked at one by one).
@@ -95,7 +97,7 @@ impl Default for RecorderOptions {
             arrow_scale: 0.02,
             color_by: ColorBy::Class,
             speed_max: None,
-            point_details: false,
+            point_details: true,
             mac_stride: 1,
             show_sets: false,
             force_scale: 0.02,
@@ -198,6 +200,9 @@ struct FrameMsg {
     time: f64,
     positions: Vec<[f32; 3]>,
     velocities: Vec<[f32; 3]>,
+    ids: Vec<u32>,
+    densities: Vec<f32>,
+    pressures: Vec<f32>,
     classes: Vec<ParticleClass>,
     set_bits: Vec<u64>,
     layers: Option<Layers>,
@@ -206,7 +211,7 @@ struct FrameMsg {
 
 impl FrameMsg {
     /// Copies what the recorder will use, reusing this message's buffers.
-    fn fill(&mut self, f: &Frame, velocities: bool, sets: bool) {
+    fn fill(&mut self, f: &Frame, velocities: bool, sets: bool, details: bool) {
         self.step = f.step;
         self.time = f.time;
         copy_into(&mut self.positions, &f.positions);
@@ -216,7 +221,16 @@ impl FrameMsg {
         } else {
             self.velocities.clear();
         }
-        if sets {
+        if details {
+            copy_into(&mut self.ids, &f.ids);
+            copy_into(&mut self.densities, &f.densities);
+            copy_into(&mut self.pressures, &f.pressures);
+        } else {
+            self.ids.clear();
+            self.densities.clear();
+            self.pressures.clear();
+        }
+        if sets || details {
             copy_into(&mut self.set_bits, &f.set_bits);
         } else {
             self.set_bits.clear();
@@ -426,7 +440,12 @@ impl Observer for RerunObserver {
         }
         self.check_recorder()?;
         let mut msg = self.recycle_rx.try_recv().unwrap_or_default();
-        msg.fill(frame, self.opts.needs_velocities(), self.opts.show_sets);
+        msg.fill(
+            frame,
+            self.opts.needs_velocities(),
+            self.opts.show_sets,
+            self.opts.point_details,
+        );
         self.counters.frames_sent.fetch_add(1, Ordering::Relaxed);
         let tx = self.frame_tx.as_ref().expect("kept until finish");
         match self.opts.policy {
@@ -889,17 +908,24 @@ impl Recorder {
             .unwrap_or(self.speed_max)
             .max(f32::MIN_POSITIVE);
         let colour_by_speed = self.opts.color_by == ColorBy::Speed && have_vel;
-        let details = self.opts.point_details;
+        let details = self.opts.point_details && f.ids.len() == n;
+        let have_fields = details && f.densities.len() == n && f.pressures.len() == n;
+        let have_sets = details && f.set_bits.len() == n && !self.info.sets.is_empty();
 
         let mut flat: [Vec<f32>; 4] = std::array::from_fn(|k| Vec::with_capacity(3 * counts[k]));
         let mut colours: [Vec<u32>; 4] = std::array::from_fn(|k| {
             Vec::with_capacity(if colour_by_speed { counts[k] } else { 0 })
         });
-        let mut index: [Vec<u32>; 4] =
-            std::array::from_fn(|k| Vec::with_capacity(if details { counts[k] } else { 0 }));
-        let mut speed: [Vec<f32>; 4] = std::array::from_fn(|k| {
-            Vec::with_capacity(if details && have_vel { counts[k] } else { 0 })
-        });
+        let cap = |on: bool, k: usize| if on { counts[k] } else { 0 };
+        let mut ids: [Vec<u32>; 4] = std::array::from_fn(|k| Vec::with_capacity(cap(details, k)));
+        let mut speed: [Vec<f32>; 4] =
+            std::array::from_fn(|k| Vec::with_capacity(cap(details && have_vel, k)));
+        let mut density: [Vec<f32>; 4] =
+            std::array::from_fn(|k| Vec::with_capacity(cap(have_fields, k)));
+        let mut pressure: [Vec<f32>; 4] =
+            std::array::from_fn(|k| Vec::with_capacity(cap(have_fields, k)));
+        let mut sets: [Vec<u64>; 4] =
+            std::array::from_fn(|k| Vec::with_capacity(cap(have_sets, k)));
         let mac = ParticleClass::Mac as usize;
         let mac_stride = self.opts.mac_stride.max(1);
         let mut mac_seen = 0usize;
@@ -916,9 +942,16 @@ impl Recorder {
                 colours[c].push(layout::pack_color(layout::viridis(speeds[i] / vmax)));
             }
             if details {
-                index[c].push(i as u32);
+                ids[c].push(f.ids[i]);
                 if have_vel {
                     speed[c].push(speeds[i]);
+                }
+                if have_fields && c != mac {
+                    density[c].push(f.densities[i]);
+                    pressure[c].push(f.pressures[i]);
+                }
+                if have_sets {
+                    sets[c].push(f.set_bits[i]);
                 }
             }
         }
@@ -935,14 +968,29 @@ impl Recorder {
             }
             if details {
                 let mut any = rerun::AnyValues::default().with_component_from_data(
-                    "index",
-                    Arc::new(UInt32Array::from(std::mem::take(&mut index[k]))),
+                    "id",
+                    Arc::new(UInt32Array::from(std::mem::take(&mut ids[k]))),
                 );
                 if have_vel {
                     any = any.with_component_from_data(
                         "speed",
                         Arc::new(Float32Array::from(std::mem::take(&mut speed[k]))),
                     );
+                }
+                if have_fields && k != mac {
+                    any = any
+                        .with_component_from_data(
+                            "density",
+                            Arc::new(Float32Array::from(std::mem::take(&mut density[k]))),
+                        )
+                        .with_component_from_data(
+                            "pressure",
+                            Arc::new(Float32Array::from(std::mem::take(&mut pressure[k]))),
+                        );
+                }
+                if have_sets {
+                    let names = self.set_names(&sets[k]);
+                    any = any.with_component_from_data("sets", Arc::new(names));
                 }
                 batches.extend(rerun::AsComponents::as_serialized_batches(&any));
             }
@@ -966,6 +1014,22 @@ impl Recorder {
             .frames_recorded
             .fetch_add(1, Ordering::Relaxed);
         Ok(())
+    }
+
+    /// The names of the sets in each membership mask, comma-separated (`""` for none); masks
+    /// repeat, so each distinct one is spelt once.
+    fn set_names(&self, masks: &[u64]) -> StringArray {
+        let mut spelt: std::collections::HashMap<u64, String> = std::collections::HashMap::new();
+        for &mask in masks {
+            spelt.entry(mask).or_insert_with(|| {
+                (0..self.info.sets.len().min(64))
+                    .filter(|&b| mask & (1u64 << b) != 0)
+                    .map(|b| self.info.sets[b].as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            });
+        }
+        StringArray::from_iter_values(masks.iter().map(|m| spelt[m].as_str()))
     }
 
     fn log_arrows(&mut self, f: &FrameMsg, speeds: &[f32], vmax: f32) -> RecResult {

@@ -82,6 +82,10 @@ pub fn frame(k: u64, n: usize) -> Frame {
     Frame {
         step: 10 * k,
         time: k as f64 * 0.04,
+        // Ids in reverse storage order, so that an id is never its index.
+        ids: (0..n as u32).rev().collect(),
+        densities: (0..n).map(|i| 1000.0 + (i % 7) as f32).collect(),
+        pressures: (0..n).map(|i| 9.81 * (i % 11) as f32).collect(),
         positions,
         velocities,
         classes,
