@@ -32,6 +32,11 @@ pub struct RunInfo {
     pub metric_names: Arc<[String]>,
     /// Output frames per simulated second.
     pub output_fps: f64,
+    /// Rest density `ρ0`, kg/m³ (the density colour map's reference).
+    pub rest_density: f32,
+    /// Top of the pressure colour map, Pa: `ρ0·|g|·H` with `H` the container's height (the
+    /// hydrostatic pressure under a full container), or `P0/10` without gravity.
+    pub pressure_scale: f32,
 }
 
 /// Heights (metres, `y` up) of the mixed model's layer boundaries at one instant.

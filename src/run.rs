@@ -78,6 +78,16 @@ pub fn run_info(world: &World) -> RunInfo {
         effects: world.effect_lines(),
         metric_names: metrics::column_names(world),
         output_fps: world.scene.spec.output.fps,
+        rest_density: world.tait.rho0,
+        pressure_scale: {
+            let c = world.walls.container;
+            let g = world.gravity().map_or(0.0, |g| g.g.length());
+            if g > 0.0 {
+                world.tait.rho0 * g * (c.max.y - c.min.y)
+            } else {
+                0.1 * world.tait.p0
+            }
+        },
     }
 }
 

@@ -130,3 +130,80 @@ fn point_details_off_leaves_only_positions() {
         assert!(!sph.temporal_components.contains(c), "{c}: {sph:?}");
     }
 }
+
+/// `--color-by density` and `--color-by pressure` map each particle through a fixed scale
+/// (density error 0–2 %, pressure 0–`ρ0·g·H`): a particle keeps its colour when another one
+/// spikes, and MAC markers keep their class colour.
+#[test]
+fn density_and_pressure_colours_use_a_fixed_scale() {
+    use macsph::stream::testing;
+    use macsph::stream::{ColorBy, Switch};
+    let info = testing::run_info();
+    for by in [ColorBy::Density, ColorBy::Pressure] {
+        let rrd =
+            std::env::temp_dir().join(format!("macsph-colour-{by:?}-{}.rrd", std::process::id()));
+        let args = StreamArgs {
+            save: Some(rrd.clone()),
+            color_by: by,
+            arrows: Switch::Off,
+            ..StreamArgs::default()
+        };
+        let mut obs = stream::open(&args).unwrap().unwrap();
+        obs.begin(&info).unwrap();
+        let mut f0 = testing::frame(0, 600);
+        for (i, p) in f0.pressures.iter_mut().enumerate() {
+            *p = info.pressure_scale * (i % 5) as f32 / 4.0;
+        }
+        // The same particles a step later, one SPH particle spiking.
+        let spike = f0
+            .classes
+            .iter()
+            .position(|c| *c == ParticleClass::Sph)
+            .unwrap();
+        let mut f1 = f0.clone();
+        f1.step += 1;
+        f1.time += 0.04;
+        f1.densities[spike] = 3000.0;
+        f1.pressures[spike] = 1e7;
+        obs.frame(&f0).unwrap();
+        obs.frame(&f1).unwrap();
+        obs.finish().unwrap();
+        let s = decode_rrd(&rrd).unwrap();
+        let _ = std::fs::remove_file(&rrd);
+
+        let sph = s.entity("fluid/sph").unwrap();
+        let rows: Vec<_> = sph.rows.iter().filter(|r| !r.is_static).collect();
+        assert_eq!(rows.len(), 2);
+        let (c0, c1) = (&rows[0].colors, &rows[1].colors);
+        assert_eq!(
+            c0.len(),
+            rows[0].positions.len(),
+            "{by:?}: a colour a point"
+        );
+        let sph_idx: Vec<usize> = (0..f0.classes.len())
+            .filter(|&i| f0.classes[i] == ParticleClass::Sph)
+            .collect();
+        let k_spike = sph_idx.iter().position(|&i| i == spike).unwrap();
+        let yellow = layout::pack_color(layout::viridis(1.0));
+        assert_eq!(c1[k_spike], yellow, "{by:?}: the spike is at the top");
+        for (k, &i) in sph_idx.iter().enumerate() {
+            let t = match by {
+                ColorBy::Density => (f0.densities[i] / info.rest_density - 1.0).abs() / 0.02,
+                _ => f0.pressures[i] / info.pressure_scale,
+            };
+            let expect = layout::pack_color(layout::viridis(t));
+            assert_eq!(c0[k], expect, "{by:?}: particle {i}, t = {t}");
+            if k != k_spike {
+                assert_eq!(c1[k], c0[k], "{by:?}: particle {i} changed colour");
+            }
+        }
+        // The colours span the scale: not all one shade.
+        let distinct: std::collections::BTreeSet<u32> = c0.iter().copied().collect();
+        assert!(distinct.len() >= 3, "{by:?}: {} colours", distinct.len());
+        let mac = s.entity("fluid/mac").unwrap();
+        assert!(
+            !mac.temporal_components.contains("Points3D:colors"),
+            "{by:?}: MAC markers were recoloured"
+        );
+    }
+}

@@ -24,6 +24,8 @@ pub struct RowSummary {
     pub scalars: Vec<f64>,
     /// Point positions (`Points3D:positions`), metres.
     pub positions: Vec<[f32; 3]>,
+    /// Colours (`…:colors`), packed `0xRRGGBBAA`.
+    pub colors: Vec<u32>,
     /// Values of untyped numeric components (the per-point `id`, `density`, `pressure`,
     /// `speed`), by component.
     pub numbers: BTreeMap<String, Vec<f64>>,
@@ -203,6 +205,7 @@ fn add_chunk(out: &mut RrdSummary, chunk: &Chunk) {
     let text_type = rerun::components::Text::name();
     let scalar_type = rerun::components::Scalar::name();
     let position_type = rerun::components::Position3D::name();
+    let color_type = rerun::components::Color::name();
     let mut rows: Vec<RowSummary> = (0..n)
         .map(|i| RowSummary {
             is_static,
@@ -243,6 +246,10 @@ fn add_chunk(out: &mut RrdSummary, chunk: &Chunk) {
             } else if ty == Some(scalar_type) {
                 if let Ok(values) = rerun::components::Scalar::from_arrow(&list.value(i)) {
                     row.scalars.extend(values.into_iter().map(|s| s.0 .0));
+                }
+            } else if ty == Some(color_type) {
+                if let Ok(values) = rerun::components::Color::from_arrow(&list.value(i)) {
+                    row.colors.extend(values.into_iter().map(|c| c.0 .0));
                 }
             } else if ty == Some(position_type) {
                 if let Ok(values) = rerun::components::Position3D::from_arrow(&list.value(i)) {

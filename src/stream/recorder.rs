@@ -43,7 +43,16 @@ pub enum ColorBy {
     Class,
     /// Speed through a viridis colour map (its top is logged at `stream/speed_max`).
     Speed,
+    /// Density error `|ρ/ρ0 − 1|` through viridis, from 0 to 2 % (fixed, so frames compare);
+    /// MAC markers keep their class colour (the grid holds the bulk's density).
+    Density,
+    /// Pressure through viridis, from 0 to `ρ0·|g|·H` (`H` the container's height; `P0/10`
+    /// without gravity), fixed so frames compare; MAC markers keep their class colour.
+    Pressure,
 }
+
+/// Top of the density-error colour map: 2 %.
+pub const DENSITY_ERROR_MAX: f32 = 0.02;
 
 /// Everything the recorder needs to know besides the stream itself.
 #[derive(Clone, Debug)]
@@ -105,6 +114,13 @@ impl Default for RecorderOptions {
             linger: Duration::ZERO,
             finish_timeout: Duration::from_secs(120),
         }
+    }
+}
+
+impl ColorBy {
+    /// Whether this colouring reads densities and pressures.
+    pub fn needs_fields(self) -> bool {
+        matches!(self, ColorBy::Density | ColorBy::Pressure)
     }
 }
 
@@ -444,7 +460,7 @@ impl Observer for RerunObserver {
             frame,
             self.opts.needs_velocities(),
             self.opts.show_sets,
-            self.opts.point_details,
+            self.opts.point_details || self.opts.color_by.needs_fields(),
         );
         self.counters.frames_sent.fetch_add(1, Ordering::Relaxed);
         let tx = self.frame_tx.as_ref().expect("kept until finish");
@@ -908,14 +924,22 @@ impl Recorder {
             .unwrap_or(self.speed_max)
             .max(f32::MIN_POSITIVE);
         let colour_by_speed = self.opts.color_by == ColorBy::Speed && have_vel;
+        let fields_ok = f.densities.len() == n && f.pressures.len() == n;
+        let colour_by_field = self.opts.color_by.needs_fields() && fields_ok;
+        let colour = colour_by_speed || colour_by_field;
+        let rho0 = self.info.rest_density.max(f32::MIN_POSITIVE);
+        let p_top = if self.info.pressure_scale > 0.0 {
+            self.info.pressure_scale
+        } else {
+            1.0
+        };
         let details = self.opts.point_details && f.ids.len() == n;
         let have_fields = details && f.densities.len() == n && f.pressures.len() == n;
         let have_sets = details && f.set_bits.len() == n && !self.info.sets.is_empty();
 
         let mut flat: [Vec<f32>; 4] = std::array::from_fn(|k| Vec::with_capacity(3 * counts[k]));
-        let mut colours: [Vec<u32>; 4] = std::array::from_fn(|k| {
-            Vec::with_capacity(if colour_by_speed { counts[k] } else { 0 })
-        });
+        let mut colours: [Vec<u32>; 4] =
+            std::array::from_fn(|k| Vec::with_capacity(if colour { counts[k] } else { 0 }));
         let cap = |on: bool, k: usize| if on { counts[k] } else { 0 };
         let mut ids: [Vec<u32>; 4] = std::array::from_fn(|k| Vec::with_capacity(cap(details, k)));
         let mut speed: [Vec<f32>; 4] =
@@ -940,6 +964,13 @@ impl Recorder {
             flat[c].extend_from_slice(p);
             if colour_by_speed {
                 colours[c].push(layout::pack_color(layout::viridis(speeds[i] / vmax)));
+            } else if colour_by_field && c != mac {
+                let t = if self.opts.color_by == ColorBy::Density {
+                    (f.densities[i] / rho0 - 1.0).abs() / DENSITY_ERROR_MAX
+                } else {
+                    f.pressures[i] / p_top
+                };
+                colours[c].push(layout::pack_color(layout::viridis(t)));
             }
             if details {
                 ids[c].push(f.ids[i]);
@@ -960,7 +991,7 @@ impl Recorder {
                 std::mem::take(&mut flat[k]),
                 rerun::Points3D::descriptor_positions(),
             )];
-            if colour_by_speed {
+            if colour_by_speed || (colour_by_field && k != mac) {
                 batches.push(layout::color_batch(
                     std::mem::take(&mut colours[k]),
                     rerun::Points3D::descriptor_colors(),

@@ -42,6 +42,8 @@ pub fn run_info() -> RunInfo {
             .collect::<Vec<_>>()
             .into(),
         output_fps: 25.0,
+        rest_density: 1000.0,
+        pressure_scale: 1000.0 * 9.81,
     }
 }
 
