@@ -32,6 +32,11 @@ pub struct RunInfo {
     pub metric_names: Arc<[String]>,
     /// Output frames per simulated second.
     pub output_fps: f64,
+    /// Rest density `ρ0`, kg/m³ (the density colour map's reference).
+    pub rest_density: f32,
+    /// Top of the pressure colour map, Pa: `ρ0·|g|·H` with `H` the container's height (the
+    /// hydrostatic pressure under a full container), or `P0/10` without gravity.
+    pub pressure_scale: f32,
 }
 
 /// Heights (metres, `y` up) of the mixed model's layer boundaries at one instant.
@@ -60,6 +65,13 @@ pub struct Frame {
     pub positions: Vec<[f32; 3]>,
     /// Velocities, m/s (empty when no observer asked for them).
     pub velocities: Vec<[f32; 3]>,
+    /// Stable particle ids (a particle keeps its id when the storage is re-sorted; blow-up
+    /// reports name it).
+    pub ids: Vec<u32>,
+    /// Densities, kg/m³.
+    pub densities: Vec<f32>,
+    /// Pressures, Pa.
+    pub pressures: Vec<f32>,
     /// Class of each particle.
     pub classes: Vec<ParticleClass>,
     /// Bit `k` set when the particle belongs to set `k` of [`RunInfo::sets`].

@@ -42,6 +42,8 @@ pub fn run_info() -> RunInfo {
             .collect::<Vec<_>>()
             .into(),
         output_fps: 25.0,
+        rest_density: 1000.0,
+        pressure_scale: 1000.0 * 9.81,
     }
 }
 
@@ -82,6 +84,10 @@ pub fn frame(k: u64, n: usize) -> Frame {
     Frame {
         step: 10 * k,
         time: k as f64 * 0.04,
+        // Ids in reverse storage order, so that an id is never its index.
+        ids: (0..n as u32).rev().collect(),
+        densities: (0..n).map(|i| 1000.0 + (i % 7) as f32).collect(),
+        pressures: (0..n).map(|i| 9.81 * (i % 11) as f32).collect(),
         positions,
         velocities,
         classes,
