@@ -5,19 +5,18 @@
 //! fluid side, `⌈(2h − s/2)/s⌉` layers, so a fluid particle at a wall sees a full
 //! neighbourhood. Each carries the mass-equivalent `ψ = ρ0·s³` and acts as the fluid
 //! particle's mirror image. In the pressure force it takes the particle's density and the
-//! particle's pressure extrapolated hydrostatically to the wall particle,
-//! `p_b = p_i + ρ_i·g·(x_b − x_i)` (Akinci et al. 2012's pressure mirroring with the
-//! hydrostatic term of Adami et al. 2012), so
-//! `a_i −= Σ_b ψ (p_i + p_b)/ρ_i² ∇W_ib`. In the continuity equation it mirrors the normal
-//! velocity, `dρ_i/dt += Σ_b ψ (2 v_i)·∇W_ib` (tangential parts cancel over a flat wall),
-//! which keeps the wall's work and its stored compression in balance.
+//! particle's pressure extrapolated to the wall particle along the liquid's pressure gradient,
+//! `p_b = p_i + ρ_i·e_i·(x_b − x_i)` (Akinci et al. 2012's pressure mirroring; `e_i` is gravity
+//! across the wall, as in Adami et al. 2012, and the liquid's own gradient along it: see
+//! [`super::WallPressure`]), so `a_i −= Σ_b ψ (p_i + p_b)/ρ_i² ∇W_ib`. In the continuity
+//! equation it mirrors the normal velocity, `dρ_i/dt += Σ_b ψ (2 v_i)·∇W_ib` (tangential parts
+//! cancel over a flat wall), which keeps the wall's work and its stored compression in balance.
 //!
 //! Measured alternatives: with a factor 1 in place of the mirror's 2 in the continuity term the
 //! dam break gained 16 % energy; with plain mirroring (`p_b = p_i`) particles along vertical
 //! walls sink and circulate (0.1–0.2 m/s in the tank at rest); Adami et al.'s full condition
 //! (one kernel-averaged pressure per wall particle) left the tank's pressure 2.6 % off
-//! ρ·g·depth. The per-pair hydrostatic term is not curl-free; no case has shown it to feed a
-//! runaway. The walls' continuity term is integrated with the drifting velocity (see
+//! ρ·g·depth. The walls' continuity term is integrated with the drifting velocity (see
 //! `World::integrate`): with the whole-step estimate it lagged the motion, and a splash
 //! particle bouncing between two close walls gained speed at every bounce.
 //!
