@@ -797,6 +797,7 @@ impl World {
         sph::WallPressure {
             gravity: self.gravity.map_or(Vec3::ZERO, |g| g.g),
             clamp_negative: self.tait.clamp_negative,
+            mirror: self.scene.spec.particles.wall_pressure,
         }
     }
 

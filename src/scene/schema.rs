@@ -205,6 +205,10 @@ pub struct ParticleParams {
     /// The smoothing kernel's shape. Default the paper's spiky kernel (eq. 7).
     #[serde(default)]
     pub kernel: crate::sph::kernel::Shape,
+    /// How the walls take a fluid particle's pressure (see [`crate::sph::WallMirror`]). Default
+    /// `"hydrostatic"`.
+    #[serde(default)]
+    pub wall_pressure: crate::sph::WallMirror,
     /// Reorder particles by neighbour cell every this many steps (cache locality). Default 20.
     #[serde(default = "default_reorder_every")]
     pub reorder_every: u32,

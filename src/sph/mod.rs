@@ -343,6 +343,7 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
     } = terms;
     let k = *hood.kernel;
     let gravity = Vec3A::from(hood.walls.gravity);
+    let mirror = hood.walls.mirror;
     let press_floor = if hood.walls.clamp_negative {
         0.0
     } else {
@@ -466,7 +467,10 @@ pub fn neighbour_pass<T: PairTerm, D: DensityTerm, F: PairTerm>(
         unsafe {
             *out.at(ki) = Vec3::from(acc + acc_p).extend(drho);
             *wall_grad.at(ki) = Vec3::from(wg);
-            *wall_slope.at(ki) = WallPressure::slope(gravity, slope, acc_p, wg);
+            *wall_slope.at(ki) = match mirror {
+                WallMirror::Hydrostatic => gravity,
+                WallMirror::Gradient => WallPressure::slope(gravity, slope, acc_p, wg),
+            };
         }
     };
     let list = match share {
@@ -512,7 +516,8 @@ pub fn scatter(grid: &NeighbourGrid, scratch: &SphScratch, particles: &mut Parti
 
 /// How a wall particle takes its pressure from the fluid particle it acts on: extrapolated
 /// from the particle along the liquid's pressure gradient, `p_b = p_i + ρ_i·e_i·(x_b − x_i)`,
-/// `e_i = ∇p/ρ`. Along the wall `e_i` is the particle's own pressure acceleration of the last
+/// `e_i = ∇p/ρ`: gravity alone ([`WallMirror::Hydrostatic`]), or ([`WallMirror::Gradient`])
+/// along the wall `e_i` is the particle's own pressure acceleration of the last
 /// pass with its sign turned (`∇p/ρ = −a_p`); across the wall it is gravity's component, the
 /// gradient a resting, free-slip wall has (no normal acceleration there). The wall normal is
 /// that of the walls' kernel gradient `Σ_b ψ ∇W_ib`; a particle without wall neighbours keeps
@@ -528,6 +533,22 @@ pub struct WallPressure {
     pub gravity: Vec3,
     /// Floor wall pressures at zero (no tension).
     pub clamp_negative: bool,
+    /// Which gradient `e_i` is.
+    pub mirror: WallMirror,
+}
+
+/// The gradient along which the walls extrapolate a particle's pressure (`particles.wall_pressure`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WallMirror {
+    /// `e = g` everywhere: no gradient along a wall. A tank at rest stays at rest; a quasi-2D
+    /// tank's standing wave rings slow (6.5 % four particles thick).
+    #[default]
+    Hydrostatic,
+    /// `e` follows the liquid's gradient along the wall: a standing wave within 0.1 % of linear
+    /// theory at 20 particles per depth, but the tank at rest (`scenes/hydrostatic.toml`) grows
+    /// a current along its walls (0.19 m/s after 0.8 s, 14 % of `sqrt(g·H)`).
+    Gradient,
 }
 
 impl WallPressure {
