@@ -5,10 +5,10 @@
 //! fluid side, `⌈(2h − s/2)/s⌉` layers, so a fluid particle at a wall sees a full
 //! neighbourhood. Each carries the mass-equivalent `ψ = ρ0·s³` and acts as the fluid
 //! particle's mirror image. In the pressure force it takes the particle's density and the
-//! particle's pressure extrapolated to the wall particle along the liquid's pressure gradient,
-//! `p_b = p_i + ρ_i·e_i·(x_b − x_i)` (Akinci et al. 2012's pressure mirroring; `e_i` is gravity
-//! across the wall, as in Adami et al. 2012, and the liquid's own gradient along it: see
-//! [`super::WallPressure`]), so `a_i −= Σ_b ψ (p_i + p_b)/ρ_i² ∇W_ib`. In the continuity
+//! particle's pressure extrapolated to the wall particle, `p_b = p_i + ρ_i·e_i·(x_b − x_i)`
+//! (Akinci et al. 2012's pressure mirroring; `e_i` is gravity, the hydrostatic term of Adami et
+//! al. 2012, or with `particles.wall_pressure = "gradient"` the liquid's own gradient along the
+//! wall: see [`super::WallPressure`]), so `a_i −= Σ_b ψ (p_i + p_b)/ρ_i² ∇W_ib`. In the continuity
 //! equation it mirrors the normal velocity, `dρ_i/dt += Σ_b ψ (2 v_i)·∇W_ib` (tangential parts
 //! cancel over a flat wall), which keeps the wall's work and its stored compression in balance.
 //!
