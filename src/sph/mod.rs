@@ -515,18 +515,14 @@ pub fn scatter(grid: &NeighbourGrid, scratch: &SphScratch, particles: &mut Parti
 }
 
 /// How a wall particle takes its pressure from the fluid particle it acts on: extrapolated
-/// from the particle along the liquid's pressure gradient, `p_b = p_i + ρ_i·e_i·(x_b − x_i)`,
-/// `e_i = ∇p/ρ`: gravity alone ([`WallMirror::Hydrostatic`]), or ([`WallMirror::Gradient`])
-/// along the wall `e_i` is the particle's own pressure acceleration of the last
-/// pass with its sign turned (`∇p/ρ = −a_p`); across the wall it is gravity's component, the
-/// gradient a resting, free-slip wall has (no normal acceleration there). The wall normal is
-/// that of the walls' kernel gradient `Σ_b ψ ∇W_ib`; a particle without wall neighbours keeps
-/// `e = g`. `e_i` follows each pass's estimate with a lag of [`WallPressure::FOLLOW`]: the
-/// estimate contains the wall's own share of the last pass, and taken raw its particle-scale
-/// acoustic noise feeds back through the walls. Its departure from hydrostatics along the wall
-/// is capped at [`WallPressure::ALONG_MAX`]; without gravity it is zero (plain mirroring). With `e = g` everywhere (hydrostatic mirroring) a wall carries no pressure
-/// gradient along itself, so its share of every kernel sum weakens the horizontal pressure
-/// force of a wave: a quasi-2D tank two particles thick rang 17 % slow, four thick 6.5 %.
+/// along `e_i = ∇p/ρ`, `p_b = p_i + ρ_i·e_i·(x_b − x_i)`. [`WallMirror::Hydrostatic`]: `e = g`.
+/// [`WallMirror::Gradient`]: across the wall gravity's component (a resting free-slip wall has
+/// no normal acceleration), along it the particle's own `−a_p` of the last passes, followed
+/// with a lag ([`WallPressure::FOLLOW`]) and its departure from hydrostatics capped
+/// ([`WallPressure::ALONG_MAX`]; zero without gravity). The normal is that of the walls' kernel
+/// gradient `Σ_b ψ ∇W_ib`; a particle without wall neighbours keeps `e = g`. Why: with `e = g` a
+/// wall carries no gradient along itself, so its share of a kernel sum weakens a wave's
+/// horizontal pressure force (a quasi-2D tank four particles thick rang 6.5 % slow).
 #[derive(Clone, Copy, Debug)]
 pub struct WallPressure {
     /// Gravity, m/s² (zero without gravity).
@@ -554,7 +550,7 @@ pub enum WallMirror {
 impl WallPressure {
     /// The share of a pass's estimate that `e_i` takes each pass: a lag of about fifty passes,
     /// some ten milliseconds, nothing against a wave's period, much against the acoustic noise
-    /// of each pass (followed ten times faster, the capped slope clipped that noise and the
+    /// of each pass (followed five times faster, the capped slope clipped that noise and the
     /// tank's period moved by 1–2 %).
     pub const FOLLOW: f32 = 0.02;
 
