@@ -13,7 +13,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use macsph::scene::{Scene, SurfaceTensionSpec, ViscositySpec};
-use macsph::world::{Stage, World};
+use macsph::stage::Stage;
+use macsph::world::World;
 
 struct Variant {
     name: &'static str,
@@ -123,7 +124,8 @@ fn main() {
     for v in &variants {
         let forces = v
             .world
-            .stages()
+            .plan()
+            .stages
             .iter()
             .position(|s| s.stage == Stage::SphForces)
             .map_or(f64::NAN, |k| median(&v.stage_ms[k]));
@@ -153,7 +155,8 @@ fn main() {
     for v in &variants {
         let parts: Vec<String> = v
             .world
-            .stages()
+            .plan()
+            .stages
             .iter()
             .enumerate()
             .filter(|(_, s)| {

@@ -33,7 +33,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use macsph::metrics::gauge::Gauge;
+use macsph::gauge::Gauge;
 use macsph::scene::{GaugeSpec, Mode, Scene, ViscositySpec};
 use macsph::world::World;
 
@@ -106,7 +106,7 @@ impl Side {
         let n = world.stages().len();
         let g = world.gauge_heights();
         // Lattice points at the centres of an N × N split of the floor, clear of the walls.
-        let c = world.walls.container;
+        let c = world.walls().container;
         let field: Vec<Gauge> = (0..FIELD_N * FIELD_N)
             .map(|k| {
                 let (a, b) = ((k % FIELD_N) as f32 + 0.5, (k / FIELD_N) as f32 + 0.5);
@@ -115,10 +115,10 @@ impl Side {
                     x: c.min.x + (c.max.x - c.min.x) * a / FIELD_N as f32,
                     z: c.min.z + (c.max.z - c.min.z) * b / FIELD_N as f32,
                 };
-                Gauge::new(&spec, &world.boundary, &world.kernel)
+                Gauge::new(&spec, &world.boundary(), &world.kernel())
             })
             .collect();
-        let fields = vec![field.iter().map(|f| f.height(&world)).collect()];
+        let fields = vec![field.iter().map(|f| world.gauge_height(f)).collect()];
         Side {
             world,
             wall: 0.0,
@@ -137,7 +137,7 @@ impl Side {
 
     fn turn(&mut self, until: f64) {
         for _ in 0..TURN {
-            if self.world.time >= until {
+            if self.world.time() >= until {
                 return;
             }
             let t0 = Instant::now();
@@ -159,12 +159,12 @@ impl Side {
                 self.grid[2] += st.time_projection;
                 self.grid[3] += st.poisson_iterations as f64;
             }
-            if self.world.time >= self.next_sample - 1e-12 {
+            if self.world.time() >= self.next_sample - 1e-12 {
                 self.gauges.push(self.world.gauge_heights());
                 if self.gauges.len() % FIELD_EVERY == 1 {
                     let w = &self.world;
                     self.fields
-                        .push(self.field.iter().map(|f| f.height(w)).collect());
+                        .push(self.field.iter().map(|f| w.gauge_height(f)).collect());
                 }
                 self.next_sample += SAMPLE;
             }
@@ -290,13 +290,13 @@ fn main() {
         counts[2],
         counts[3],
         counts[0] + counts[1],
-        sides[0].1.world.params.cfl
+        sides[0].1.world.params().cfl
     );
     loop {
         let next = sides
             .iter_mut()
-            .filter(|(_, s)| s.world.time < until)
-            .min_by(|a, b| a.1.world.time.total_cmp(&b.1.world.time));
+            .filter(|(_, s)| s.world.time() < until)
+            .min_by(|a, b| a.1.world.time().total_cmp(&b.1.world.time()));
         match next {
             Some((_, s)) => s.turn(until),
             None => break,
@@ -312,7 +312,7 @@ fn main() {
             s.steps,
             s.wall,
             s.wall * 1e3 / s.steps as f64,
-            s.wall / s.world.time,
+            s.wall / s.world.time(),
             s.treated / s.steps.max(1) as f64,
             s.treated_max
         );
@@ -321,7 +321,7 @@ fn main() {
     for (name, s) in &sides[1..] {
         println!(
             "{name}: speed-up per simulated second: {:.3}×; per step: {:.3}×{}",
-            (sph.wall / sph.world.time) / (s.wall / s.world.time),
+            (sph.wall / sph.world.time()) / (s.wall / s.world.time()),
             (sph.wall / sph.steps as f64) / (s.wall / s.steps as f64),
             if *name == "follow" {
                 format!("; at most {} columns dropped", s.dropped_max)
@@ -332,7 +332,7 @@ fn main() {
     }
     for (name, s) in &sides {
         println!("{name} stages (mean ms/step):");
-        for (info, ms) in s.world.stages().iter().zip(&s.stage_ms) {
+        for (info, ms) in s.world.plan().stages.iter().zip(&s.stage_ms) {
             println!("    {:<22} {:>8.3}", info.stage.name(), ms / s.steps as f64);
         }
         if s.grid[3] > 0.0 {
@@ -347,7 +347,7 @@ fn main() {
         }
     }
     let n = sides.iter().map(|(_, s)| s.gauges.len()).min().unwrap_or(0);
-    let names: Vec<&str> = sph.world.gauges.iter().map(|g| g.name.as_str()).collect();
+    let names: Vec<&str> = sph.world.gauges().iter().map(|g| g.name.as_str()).collect();
     if std::env::var("MIXED_VS_SPH_SERIES").is_ok() {
         let mut head = Vec::new();
         for g in &names {

@@ -62,7 +62,7 @@ fn one(n: usize) {
         world.step().unwrap_or_else(|e| panic!("{e}"));
     }
     let added = resident_bytes().saturating_sub(before);
-    let (fluid, walls) = (world.len(), world.boundary.len());
+    let (fluid, walls) = (world.len(), world.boundary().len());
     let steps = (WORK_PER_RUN / fluid).max(3);
     let rates: Vec<f64> = (0..RUNS)
         .map(|_| {

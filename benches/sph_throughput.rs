@@ -46,16 +46,16 @@ fn bench(scene: &str) {
     }
     println!(
         "{:<18} {:>7} particles  {:>6.3} M particle-steps/s (median of {RUNS} x {STEPS_PER_RUN} steps; min {:.3}, max {:.3})  {:.2} ms/step  dt {:.2e} s  max density error {:.3} %",
-        world.scene.name,
+        world.scene().name,
         world.len(),
         median(rates.clone()) / 1e6,
         rates.iter().cloned().fold(f64::INFINITY, f64::min) / 1e6,
         rates.iter().cloned().fold(0.0, f64::max) / 1e6,
         median(step_ms),
-        world.dt,
+        world.dt(),
         max_err * 100.0
     );
-    for (k, s) in world.stages().iter().enumerate() {
+    for (k, s) in world.plan().stages.iter().enumerate() {
         println!(
             "    stage {:<11} {:>8.3} ms (median)",
             s.stage.name(),

@@ -36,3 +36,19 @@ impl Aabb {
         self.min.cmplt(other.max).all() && other.min.cmplt(self.max).all()
     }
 }
+
+/// A region of space, for `select`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Region {
+    Box(Aabb),
+    Sphere { center: Vec3, radius: f32 },
+}
+
+impl Region {
+    pub fn contains(&self, x: Vec3) -> bool {
+        match *self {
+            Region::Box(b) => b.contains(x),
+            Region::Sphere { center, radius } => (x - center).length_squared() <= radius * radius,
+        }
+    }
+}

@@ -3,19 +3,25 @@
 //! The simulation ([`world::World`]) knows nothing of Rerun: it reports to
 //! [`observe::Observer`]s, which receive [`observe::Frame`] snapshots and metric rows.
 
+pub mod build;
 pub mod control;
 pub mod coupling;
 pub mod effects;
 pub mod export;
+pub mod gauge;
 pub mod geometry;
+pub mod kernel;
 pub mod mac;
 pub mod metrics;
 pub mod observe;
+pub mod params;
 pub mod particles;
-pub mod plan;
+pub mod pipeline;
 pub mod run;
 pub mod scene;
+pub mod sets;
 pub mod sph;
+pub mod stage;
 pub mod stream;
 pub mod study;
 pub mod world;

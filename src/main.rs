@@ -131,24 +131,24 @@ fn load(path: &Path, mode: Option<Mode>) -> anyhow::Result<World> {
 fn check(path: &Path, mode: Option<Mode>) -> anyhow::Result<()> {
     use std::fmt::Write;
     let world = load(path, mode)?;
-    let spec = &world.scene.spec;
+    let spec = &world.scene().spec;
     let mut out = String::new();
     writeln!(
         out,
         "scene {} ({}), mode {}",
-        world.scene.name,
+        world.scene().name,
         path.display(),
-        world.mode.name()
+        world.mode().name()
     )?;
     writeln!(
         out,
         "particles: {} fluid, {} wall",
         world.len(),
-        world.boundary.len()
+        world.boundary().len()
     )?;
-    for (k, name) in world.sets.iter().enumerate() {
+    for (k, name) in world.sets().iter().enumerate() {
         let n = world
-            .particles
+            .particles()
             .sets
             .iter()
             .filter(|m| *m & (1u64 << k) != 0)
@@ -158,12 +158,16 @@ fn check(path: &Path, mode: Option<Mode>) -> anyhow::Result<()> {
     writeln!(
         out,
         "spacing {} m, h {} m (support {} m), c0 {} m/s, P0 {:.1} Pa",
-        world.params.spacing, world.kernel.h, world.kernel.support, world.params.c0, world.tait.p0
+        world.params().spacing,
+        world.kernel().h,
+        world.kernel().support,
+        world.params().c0,
+        world.tait().p0
     )?;
     let dt = world
-        .params
+        .params()
         .max_dt
-        .min(world.params.cfl * world.kernel.h / world.params.c0);
+        .min(world.params().cfl * world.kernel().h / world.params().c0);
     writeln!(
         out,
         "estimated dt {dt:.3e} s (acoustic limit at rest), about {:.0} steps to t = {} s",
@@ -239,11 +243,12 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
             args.scene.display()
         );
     }
-    // Live control: the console and the TCP port feed one channel the run drains each step.
+    // Live control: the console and the TCP port feed one channel the run drains between steps.
     if args.paused && !args.console && args.control.is_none() {
         anyhow::bail!("--paused needs --console or --control: nothing could resume the run");
     }
     let mut _server = None;
+    let mut controller = control::Controller::default();
     if args.console || args.control.is_some() {
         let (remote, inbox) = control::channel();
         if let Some(addr) = &args.control {
@@ -259,8 +264,8 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
                 eprintln!("console: type `help` for the commands");
             }
         }
-        world.attach_control(inbox);
-        world.control.set_paused(args.paused);
+        controller = control::Controller::new(Some(inbox));
+        controller.set_paused(args.paused);
     }
     // Ctrl-C stops after the current step, so every observer is finished and a recording
     // opens with every frame written so far; a second Ctrl-C exits at once.
@@ -276,7 +281,7 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
         .iter_mut()
         .map(|b| b.as_mut() as &mut dyn Observer)
         .collect();
-    let summary = run::run(&mut world, &mut observers, &opts)?;
+    let summary = run::run_controlled(&mut world, controller, &mut observers, &opts)?;
     if !args.quiet {
         eprintln!(
             "{} steps to t = {:.4} s in {:.2} s ({:.0} particle-steps/s), {} frames{}",

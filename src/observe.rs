@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crate::geometry::Aabb;
 use crate::particles::ParticleClass;
-use crate::world::BlowUp;
+use crate::sph::check::BlowUp;
 
 /// Static facts about a run, sent once before the first frame.
 #[derive(Clone, Debug, Default)]
@@ -178,6 +178,15 @@ pub enum LogLevel {
     Info,
     Warn,
     Error,
+}
+
+/// A line of the run's log, at the step and simulated time it was written.
+#[derive(Clone, Debug)]
+pub struct LogLine {
+    pub step: u64,
+    pub time: f64,
+    pub level: LogLevel,
+    pub text: String,
 }
 
 /// An observer that does nothing: for tests and benchmarks.

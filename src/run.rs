@@ -6,11 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::control::{self, Gate};
+use crate::control::{self, Controller, Gate};
 use crate::mac::{CellKind, MacGrid};
 use crate::metrics;
 use crate::observe::{CellValue, Frame, GridSlice, LogLevel, Observer, RunInfo};
-use crate::world::{BlowUp, World};
+use crate::sph::check::BlowUp;
+use crate::world::World;
 
 /// How long to run and how to show progress.
 #[derive(Clone, Debug, Default)]
@@ -72,7 +73,8 @@ pub fn run_info(world: &World) -> RunInfo {
         particle_radius: 0.5 * world.params.spacing,
         sets: world.sets.clone(),
         stages: world
-            .stages()
+            .plan()
+            .stages
             .iter()
             .map(|s| format!("{}: {}", s.stage.name(), s.origin))
             .collect(),
@@ -166,14 +168,31 @@ pub fn grid_slice(grid: &MacGrid, rho0: f32) -> GridSlice {
     s
 }
 
-/// Run `world` to its end, reporting to `observers`. Observers are always finished, also
-/// when the run fails, so files they write stay valid.
+/// Run `world` to its end, reporting to `observers`, with no live control source (the scene's
+/// script still acts). Observers are always finished, also when the run fails, so files they
+/// write stay valid.
 pub fn run(
     world: &mut World,
     observers: &mut [&mut dyn Observer],
     opts: &RunOptions,
 ) -> Result<RunSummary, RunError> {
-    let result = run_inner(world, observers, opts);
+    run_controlled(world, Controller::default(), observers, opts)
+}
+
+/// [`run`], with the animator's controller: its commands are applied between steps, and a
+/// paused run waits for them. The controller ends with the run, which tells its sources so.
+pub fn run_controlled(
+    world: &mut World,
+    mut control: Controller,
+    observers: &mut [&mut dyn Observer],
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    if control.is_live() {
+        world.declare_live_forces();
+    }
+    let result = run_inner(world, &mut control, observers, opts);
+    // Live sources are told the run has ended.
+    control.close();
     let mut finish_error = None;
     for o in observers.iter_mut() {
         if let Err(RunError::BlowUp(b)) = &result {
@@ -192,6 +211,7 @@ pub fn run(
 
 fn run_inner(
     world: &mut World,
+    control: &mut Controller,
     observers: &mut [&mut dyn Observer],
     opts: &RunOptions,
 ) -> Result<RunSummary, RunError> {
@@ -261,8 +281,8 @@ fn run_inner(
             break;
         }
         // Commands are drained here, and a paused run waits here, between two steps.
-        let gate = control::gate(world, opts.stop.as_deref());
-        forward_log(world, observers);
+        let gate = control.gate(world, opts.stop.as_deref());
+        forward_log(world, control, observers);
         if gate != Gate::Step {
             ending = Ending::Stopped;
             let why = if gate == Gate::Quit {
@@ -277,7 +297,7 @@ fn run_inner(
         }
         let t0 = Instant::now();
         let stepped = world.step();
-        forward_log(world, observers);
+        forward_log(world, control, observers);
         stepped.map_err(RunError::BlowUp)?;
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         if wants_metrics {
@@ -299,8 +319,6 @@ fn run_inner(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    // Live sources are told the run has ended.
-    world.control.close();
     Ok(RunSummary {
         steps: world.step - start_step,
         sim_time: world.time,
@@ -310,9 +328,10 @@ fn run_inner(
     })
 }
 
-/// Hand the control channel's log lines to every observer.
-fn forward_log(world: &mut World, observers: &mut [&mut dyn Observer]) {
-    for l in world.control.take_log() {
+/// Hand the log lines of the commands and of the step (forces started and ended) to every
+/// observer.
+fn forward_log(world: &mut World, control: &mut Controller, observers: &mut [&mut dyn Observer]) {
+    for l in control.take_log().into_iter().chain(world.take_events()) {
         for o in observers.iter_mut() {
             o.log(l.step, l.time, l.level, &l.text);
         }

@@ -6,7 +6,8 @@ mod common;
 use macsph::metrics::MemoryMetrics;
 use macsph::observe::{Frame, LogLevel, Observer};
 use macsph::run::{run, RunError, RunOptions};
-use macsph::world::{BlowUp, World};
+use macsph::sph::check::BlowUp;
+use macsph::world::World;
 
 /// Records frames and log lines, asserting every frame is finite as it arrives.
 #[derive(Default)]
@@ -47,7 +48,7 @@ fn about_to_blow_up() -> World {
     for _ in 0..20 {
         world.step().expect("healthy steps");
     }
-    world.force_next_dt = Some(100.0);
+    world.force_next_dt(100.0);
     world
 }
 
@@ -106,8 +107,8 @@ fn nan_velocity_is_named_as_such() {
     let mut world = common::world("hydrostatic.toml");
     world.step().expect("first step");
     let i = 123;
-    world.particles.v_half[i].x = f32::NAN;
-    world.particles.v[i].x = f32::NAN;
+    world.particles_mut().v_half[i].x = f32::NAN;
+    world.particles_mut().v[i].x = f32::NAN;
     let e = world.step().expect_err("NaN must be caught");
     assert!(
         e.quantity.contains("not finite") || e.quantity.contains("density"),

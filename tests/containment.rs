@@ -21,7 +21,7 @@ fn bundled_sph_scenes_keep_every_particle_inside() {
         ("bench_block.toml", 60),
     ] {
         let world = common::world(name);
-        if world.mode != macsph::scene::Mode::Sph {
+        if world.mode() != macsph::scene::Mode::Sph {
             continue;
         }
         run_steps(world, steps, name);

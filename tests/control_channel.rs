@@ -14,7 +14,7 @@ use std::time::Duration;
 use glam::Vec3;
 use macsph::control::{self, tcp::ControlServer, Source};
 use macsph::metrics::MemoryMetrics;
-use macsph::run::{run, RunOptions};
+use macsph::run::{run, run_controlled, RunOptions};
 use macsph::world::World;
 
 const SCENE: &str = r#"
@@ -72,11 +72,11 @@ const BAD: [&str; 14] = [
 fn positions(w: &World) -> Vec<[u32; 3]> {
     // Stable order: by particle id (reordering permutes the arrays).
     let mut v: Vec<(u32, Vec3)> = w
-        .particles
+        .particles()
         .id
         .iter()
         .copied()
-        .zip(w.particles.x.iter().copied())
+        .zip(w.particles().x.iter().copied())
         .collect();
     v.sort_by_key(|p| p.0);
     v.iter()
@@ -102,11 +102,11 @@ fn live(paused: bool, n: u64) -> (ControlServer, thread::JoinHandle<(World, Memo
     let mut w = common::world_from(SCENE);
     let (remote, inbox) = control::channel();
     let server = ControlServer::bind(control::tcp::parse_addr("0").unwrap(), remote).unwrap();
-    w.attach_control(inbox);
-    w.control.set_paused(paused);
+    let mut c = control::Controller::new(Some(inbox));
+    c.set_paused(paused);
     let h = thread::spawn(move || {
         let mut m = MemoryMetrics::default();
-        run(&mut w, &mut [&mut m], &steps(n)).expect("live run");
+        run_controlled(&mut w, c, &mut [&mut m], &steps(n)).expect("live run");
         (w, m)
     });
     (server, h)
@@ -159,8 +159,8 @@ fn tcp_command_equals_the_script_and_bad_input_changes_nothing() {
     );
     assert!(c.ask("resume").starts_with("ok"));
     let (w, _) = run.join().unwrap();
-    assert_eq!(w.step, STEPS);
-    assert_eq!(w.sets, expected.sets, "refused selections made no set");
+    assert_eq!(w.steps(), STEPS);
+    assert_eq!(w.sets(), expected.sets(), "refused selections made no set");
     assert!(
         positions(&w) == positions(&expected),
         "the TCP command must push exactly as the script does"
@@ -337,13 +337,14 @@ fn a_full_queue_answers_busy_and_changes_nothing() {
     let busy = remote.submit("force left 0 1 0", Source::Console);
     assert!(busy.starts_with("error busy"), "{busy}");
     let mut w = common::world_from(SCENE);
-    w.attach_control(inbox);
-    control::drain(&mut w);
+    let mut c = control::Controller::new(Some(inbox));
+    w.declare_live_forces();
+    c.drain(&mut w);
     for h in waiting {
         assert!(h.join().unwrap().starts_with("ok paused"));
     }
     assert!(
-        w.control.forces().is_empty(),
+        w.forces().active().is_empty(),
         "the refused force was never queued"
     );
 }
@@ -378,42 +379,45 @@ fn applied_commands_and_forces_are_in_the_recording() {
 fn a_force_in_newtons_is_spread_over_the_set_mass() {
     let mut w = common::world_from(SCENE);
     let (remote, inbox) = control::channel();
-    w.attach_control(inbox);
-    let k = w.sets.iter().position(|s| s == "left").unwrap();
-    let mass = control::sets::stats(&w.particles, k + 1)[k].mass;
+    let mut c = control::Controller::new(Some(inbox));
+    w.declare_live_forces();
+    let k = w.sets().iter().position(|s| s == "left").unwrap();
+    let mass = macsph::sets::stats(&w.particles(), k + 1)[k].mass;
     let asker = thread::spawn(move || remote.submit("force left newton 0 12 0", Source::Console));
-    while w.control.forces().is_empty() {
-        control::drain(&mut w);
+    while w.forces().active().is_empty() {
+        c.drain(&mut w);
         thread::sleep(Duration::from_millis(5));
     }
     assert!(asker.join().unwrap().starts_with("ok force on `left`"));
-    let a = w.control.forces()[0].accel;
+    let a = w.forces().active()[0].accel;
     assert!(
         (a.y as f64 - 12.0 / mass).abs() < 1e-6 * (12.0 / mass),
         "{a} for {mass} kg"
     );
-    assert_eq!(w.control.forces()[0].until, None, "until stopped");
+    assert_eq!(w.forces().active()[0].until, None, "until stopped");
 }
 
 #[test]
 fn a_parameter_change_keeps_the_forces_acting() {
     let mut w = common::world_from(&format!("{SCENE}\n{SCRIPT}"));
     let (remote, inbox) = control::channel();
-    w.attach_control(inbox);
+    let mut c = control::Controller::new(Some(inbox));
+    w.declare_live_forces();
     let asker = thread::spawn(move || remote.submit("set viscosity 0.05", Source::Console));
     while !asker.is_finished() {
-        control::drain(&mut w);
+        c.drain(&mut w);
         thread::sleep(Duration::from_millis(5));
     }
     assert!(asker.join().unwrap().starts_with("ok viscosity = 0.05"));
     assert!(w
-        .stages()
+        .plan()
+        .stages
         .iter()
-        .any(|s| s.stage == macsph::world::Stage::Forces));
-    let k = w.sets.iter().position(|s| s == "left").unwrap();
-    let y0 = control::sets::stats(&w.particles, k + 1)[k].com.y;
+        .any(|s| s.stage == macsph::stage::Stage::Forces));
+    let k = w.sets().iter().position(|s| s == "left").unwrap();
+    let y0 = macsph::sets::stats(&w.particles(), k + 1)[k].com.y;
     run(&mut w, &mut [], &steps(STEPS)).unwrap();
-    let y1 = control::sets::stats(&w.particles, k + 1)[k].com.y;
+    let y1 = macsph::sets::stats(&w.particles(), k + 1)[k].com.y;
     // 30 m/s² (20 net) for 0.02 s, then coasting: well over a millimetre by step 150.
     assert!(y1 - y0 > 2e-3, "the pushed set rose {} m", y1 - y0);
 }
@@ -428,5 +432,5 @@ fn quit_ends_the_run_before_the_next_step() {
     }
     assert!(c.ask("quit").starts_with("ok quitting at step 5"));
     let (w, m) = run.join().unwrap();
-    assert_eq!((w.step, m.rows.len()), (5, 5));
+    assert_eq!((w.steps(), m.rows.len()), (5, 5));
 }

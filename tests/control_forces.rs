@@ -6,8 +6,8 @@
 mod common;
 
 use glam::DVec3;
-use macsph::control::sets;
 use macsph::particles::ParticleClass;
+use macsph::sets;
 use macsph::world::World;
 
 /// A shallow pool with two blocks of its own particles 0.28 m apart.
@@ -107,14 +107,14 @@ depth = 0.12
 "#;
 
 fn centre(world: &World, name: &str) -> DVec3 {
-    let k = world.sets.iter().position(|s| s == name).expect("set");
-    sets::stats(&world.particles, k + 1)[k].com
+    let k = world.sets().iter().position(|s| s == name).expect("set");
+    sets::stats(&world.particles(), k + 1)[k].com
 }
 
 /// Run to `t`, returning how far `left` and `right` moved.
 fn displacements(mut world: World, t: f64) -> (DVec3, DVec3) {
     let (l0, r0) = (centre(&world, "left"), centre(&world, "right"));
-    while world.time < t {
+    while world.time() < t {
         world.step().expect("step");
     }
     (centre(&world, "left") - l0, centre(&world, "right") - r0)
@@ -146,7 +146,7 @@ fn force_on_one_sph_set_moves_it_and_not_a_distant_set() {
 #[test]
 fn force_on_a_set_of_mac_markers_reaches_the_grid() {
     let w = common::world_from(TANK);
-    assert!(w.particles.class.iter().all(|&c| c == ParticleClass::Mac));
+    assert!(w.particles().class.iter().all(|&c| c == ParticleClass::Mac));
     let script = "[[force]]\nset = \"left\"\nacceleration = [0.0, 2.0, 0.0]\nend = 0.1\n";
     let (dl, dr) = displacements(common::world_from(&format!("{TANK}\n{script}")), 0.1);
     let (ql, qr) = displacements(w, 0.1);
@@ -164,8 +164,8 @@ fn force_on_a_set_of_mac_markers_reaches_the_grid() {
 #[test]
 fn force_on_a_deep_set_in_a_mixed_run_reaches_the_grid() {
     let w = common::world_from(DEEP);
-    let k = w.sets.iter().position(|s| s == "left").unwrap();
-    let p = &w.particles;
+    let k = w.sets().iter().position(|s| s == "left").unwrap();
+    let p = &w.particles();
     assert!(
         (0..p.len())
             .filter(|&i| p.sets[i] & (1 << k) != 0)

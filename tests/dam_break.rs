@@ -33,7 +33,7 @@ fn dam_break_height_and_front_speed_follow_martin_moyce() {
     points.sort_by(|p, q| p.0.total_cmp(&q.0));
     let (mut front, mut height) = (Vec::new(), Vec::new());
     for (t, reference, is_front) in points {
-        while world.time < t {
+        while world.time() < t {
             world.step().unwrap_or_else(|e| panic!("{e}"));
         }
         if is_front {

@@ -13,15 +13,18 @@ fn same_scene_same_result_bitwise() {
         w
     };
     let (a, b) = (run(), run());
-    assert_eq!(a.time.to_bits(), b.time.to_bits());
+    assert_eq!(a.time().to_bits(), b.time().to_bits());
     for i in 0..a.len() {
-        assert_eq!(a.particles.id[i], b.particles.id[i]);
+        assert_eq!(a.particles().id[i], b.particles().id[i]);
         assert_eq!(
-            a.particles.x[i].to_array().map(f32::to_bits),
-            b.particles.x[i].to_array().map(f32::to_bits),
+            a.particles().x[i].to_array().map(f32::to_bits),
+            b.particles().x[i].to_array().map(f32::to_bits),
             "particle {i}"
         );
-        assert_eq!(a.particles.rho[i].to_bits(), b.particles.rho[i].to_bits());
+        assert_eq!(
+            a.particles().rho[i].to_bits(),
+            b.particles().rho[i].to_bits()
+        );
     }
 }
 
@@ -37,7 +40,7 @@ fn thread_count_does_not_change_the_result() {
             for _ in 0..100 {
                 w.step().expect("step");
             }
-            w.particles
+            w.particles()
                 .x
                 .iter()
                 .map(|x| x.to_array().map(f32::to_bits))

@@ -32,7 +32,7 @@ box = {{ min = [0.11, 0.08, 0.08], max = [0.19, 0.12, 0.12] }}
 
 /// Standard deviation of the positions along each axis, metres.
 fn spread(w: &World) -> DVec3 {
-    let x = &w.particles.x;
+    let x = &w.particles().x;
     let n = x.len() as f64;
     let mean = x.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n;
     let var = x
@@ -49,7 +49,7 @@ fn spread(w: &World) -> DVec3 {
 /// Total momentum `Σ m v` (of the half-step velocities that move the particles), kg·m/s,
 /// and the sum of `m |v|`, its scale.
 fn momentum(w: &World) -> (DVec3, f64) {
-    let p = &w.particles;
+    let p = &w.particles();
     p.v_half
         .iter()
         .zip(&p.mass)
@@ -60,7 +60,7 @@ fn momentum(w: &World) -> (DVec3, f64) {
 }
 
 fn centre(w: &World) -> DVec3 {
-    let x = &w.particles.x;
+    let x = &w.particles().x;
     x.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / x.len() as f64
 }
 
@@ -114,7 +114,7 @@ fn a_long_block_in_zero_gravity_rounds_up_under_surface_tension() {
         ratio(s0),
         ratio(spread(&plain)),
         ratio(spread(&tense)),
-        tense.time
+        tense.time()
     );
     assert!((ratio(s0) - 2.0).abs() < 0.05, "a 2:1:1 block");
     assert!(

@@ -9,8 +9,9 @@ use std::path::Path;
 use macsph::observe::Observer;
 use macsph::run::{self, RunOptions};
 use macsph::scene::{Scene, MAX_SURFACE_TENSION};
+use macsph::stage::Stage;
 use macsph::stream::{self, decode_rrd, StreamArgs};
-use macsph::world::{Stage, World};
+use macsph::world::World;
 
 const BASE: &str = r#"
 [container]
@@ -35,7 +36,7 @@ fn world(effects: &str, density: &str) -> World {
 }
 
 fn stages(w: &World) -> Vec<Stage> {
-    w.stages().iter().map(|s| s.stage).collect()
+    w.plan().stages.iter().map(|s| s.stage).collect()
 }
 
 #[test]
@@ -43,8 +44,9 @@ fn only_declared_effects_have_stages() {
     let bare = world("", "shepard_every = 0\ndiffusion = 0.0");
     assert!(!stages(&bare).contains(&Stage::Gravity));
     assert!(!stages(&bare).contains(&Stage::Shepard));
-    let forces = bare
-        .stages()
+    let bare_plan = bare.plan();
+    let forces = bare_plan
+        .stages
         .iter()
         .find(|s| s.stage == Stage::SphForces)
         .expect("forces stage");
@@ -57,8 +59,9 @@ fn only_declared_effects_have_stages() {
     );
     let s = stages(&full);
     assert!(s.contains(&Stage::Gravity) && s.contains(&Stage::Shepard));
-    let forces = full
-        .stages()
+    let full_plan = full.plan();
+    let forces = full_plan
+        .stages
         .iter()
         .find(|s| s.stage == Stage::SphForces)
         .expect("forces stage");
@@ -313,7 +316,7 @@ fn zero_coefficients_give_the_same_run_as_omitted_effects() {
         for _ in 0..200 {
             w.step().unwrap_or_else(|e| panic!("{e}"));
         }
-        w.particles
+        w.particles()
             .x
             .iter()
             .map(|x| x.to_array().map(f32::to_bits))

@@ -69,14 +69,14 @@ fn a_ball_of_particles_meshes_to_a_closed_surface_of_the_balls_volume() {
 #[test]
 fn the_mixed_drops_pool_meshes_at_its_water_level_with_the_mac_markers_inside() {
     let world = common::coarse_world("drop.toml", "mixed", |t| t);
-    let p = &world.particles;
+    let p = &world.particles();
     assert!(
         p.class.contains(&ParticleClass::Mac),
         "no MAC markers to mesh"
     );
     let positions: Vec<[f32; 3]> = p.x.iter().map(|x| x.to_array()).collect();
-    let s = world.params.spacing;
-    let params = SurfaceParams::default().resolved(0.5 * s, world.tait.rho0);
+    let s = world.params().spacing;
+    let params = SurfaceParams::default().resolved(0.5 * s, world.tait().rho0);
     let mut mesher = Mesher::default();
     let mesh = mesher.reconstruct(&positions, &params).unwrap();
     assert_eq!(mesh.open_edges(), 0, "the surface has holes");

@@ -61,9 +61,9 @@ struct Report {
 
 /// Gravity's potential energy plus the elastic energy of compression, J.
 fn potential(world: &World) -> f64 {
-    let p = &world.particles;
+    let p = &world.particles();
     let elastic: f64 = (0..p.len())
-        .map(|i| p.mass[i] as f64 * world.tait.elastic_energy(p.rho[i]))
+        .map(|i| p.mass[i] as f64 * world.tait().elastic_energy(p.rho[i]))
         .sum();
     world.potential_energy() + elastic
 }
@@ -71,12 +71,12 @@ fn potential(world: &World) -> f64 {
 /// `Σ m g·(x − floor)` as the potential energy at the floor: the energy origin of the scale.
 fn floor_potential(world: &World) -> f64 {
     let g = world.gravity().map_or(0.0, |g| -g.g.y as f64);
-    let floor = world.walls.container.min.y as f64;
+    let floor = world.walls().container.min.y as f64;
     world.total_mass() * g * floor
 }
 
 fn check_finite(world: &World, context: &str) {
-    let p = &world.particles;
+    let p = &world.particles();
     for i in 0..p.len() {
         assert!(
             p.x[i].is_finite()
@@ -129,20 +129,20 @@ fn run_case(
     let mut max_work: f64 = 0.0;
     let mut fastest = world.max_speed();
     let mut step_seconds = 0.0;
-    while world.time < until && report.steps < max_steps {
+    while world.time() < until && report.steps < max_steps {
         let t0 = Instant::now();
         world
             .step()
             .unwrap_or_else(|e| panic!("{name}: {e} (after {} steps)", report.steps));
         step_seconds += t0.elapsed().as_secs_f64();
         report.steps += 1;
-        let context = format!("{name} step {} (t = {:.4} s)", world.step, world.time);
+        let context = format!("{name} step {} (t = {:.4} s)", world.steps(), world.time());
 
         check_finite(&world, &context);
         common::assert_contained(&world, &context);
 
         fastest = fastest.max(world.max_speed());
-        let bound = density_bound(world.params.c0, fastest);
+        let bound = density_bound(world.params().c0, fastest);
         let (max_err, _) = world.density_error();
         assert!(
             max_err <= bound,
@@ -151,7 +151,7 @@ fn run_case(
         );
         report.max_density_error = report.max_density_error.max(max_err);
 
-        let w = world.scripted_work;
+        let w = world.scripted_work();
         max_work = max_work.max(w.abs());
         let scale = scale0 + max_work;
         let excess = (world.kinetic_energy() + potential(&world) - e0 - w) / scale;
@@ -170,19 +170,19 @@ fn run_case(
             ((mass - mass0) / mass0).abs() < 1e-12,
             "{context}: total mass {mass} kg, {mass0} kg at the start"
         );
-        report.min_dt = report.min_dt.min(world.dt);
-        report.max_wall_corrections = report.max_wall_corrections.max(world.wall_corrections);
+        report.min_dt = report.min_dt.min(world.dt());
+        report.max_wall_corrections = report.max_wall_corrections.max(world.wall_corrections());
         per_step(&world);
     }
     report.ms_per_step = 1e3 * step_seconds / report.steps.max(1) as f64;
     eprintln!(
         "| {name} ({}) | {} | {} | {:.2} % (bound {:.0} %) | {:+.3} % / {:+.3} % | {:.2} ms | \
          {:.2e} s | {:.1} m/s | {} |",
-        world.mode.name(),
+        world.mode().name(),
         n0,
         report.steps,
         100.0 * report.max_density_error,
-        100.0 * density_bound(world.params.c0, fastest),
+        100.0 * density_bound(world.params().c0, fastest),
         100.0 * report.max_energy_excess,
         100.0 * report.final_energy_drift,
         report.ms_per_step,
@@ -207,7 +207,7 @@ fn block_dropped_from_high_onto_a_dry_floor() {
 fn fifty_g_on_a_set_for_0_2_s_then_released() {
     let mut worked = false;
     run_case("force_50g.toml", None, Span::Until(0.45), |w| {
-        worked |= w.scripted_work > 0.0;
+        worked |= w.scripted_work() > 0.0;
     });
     assert!(worked, "the force did work on the set");
 }
@@ -218,11 +218,11 @@ fn opposing_forces_tear_the_liquid_apart() {
     run_case("tear_apart.toml", None, Span::Until(0.4), |w| {
         // Parted: no particle left in a band a kernel support wide round the middle.
         let mid = 0.25;
-        parted |= w.time > 0.1
-            && w.particles
+        parted |= w.time() > 0.1
+            && w.particles()
                 .x
                 .iter()
-                .all(|x| (x.x - mid).abs() > w.kernel.support);
+                .all(|x| (x.x - mid).abs() > w.kernel().support);
     });
     assert!(parted, "the two halves separate");
 }
@@ -237,13 +237,13 @@ fn mixed_splash() -> (f32, f32, f32) {
     let mut was_mac = vec![false; world.len()];
     let mut in_drop = vec![false; world.len()];
     for i in 0..world.len() {
-        let id = world.particles.id[i] as usize;
-        was_mac[id] = world.particles.class[i] == ParticleClass::Mac;
-        in_drop[id] = world.particles.sets[i] & 0b10 != 0;
+        let id = world.particles().id[i] as usize;
+        was_mac[id] = world.particles().class[i] == ParticleClass::Mac;
+        in_drop[id] = world.particles().sets[i] & 0b10 != 0;
     }
     let (mut deepest_drop, mut highest_marker) = (f32::INFINITY, f32::NEG_INFINITY);
     run_case("mixed_splash.toml", None, Span::Until(0.3), |w| {
-        let p = &w.particles;
+        let p = &w.particles();
         for i in 0..p.len() {
             let id = p.id[i] as usize;
             if in_drop[id] {

@@ -17,10 +17,10 @@ fn hydrostatic_tank_settles_to_rho_g_depth() {
     run(&mut world, &mut [&mut NoopObserver], &opts).expect("run");
     // Weakly compressible pressure keeps ringing acoustically (±2 % here) around the
     // hydrostatic state; the state is its time average, taken over the next 0.2 s.
-    let t_end = world.time + 0.2;
+    let t_end = world.time() + 0.2;
 
     let g = 9.81f32;
-    let rho0 = world.tait.rho0;
+    let rho0 = world.tait().rho0;
     let surface = world.gauge_heights()[0];
     let h0 = 0.2f32;
     assert!(
@@ -33,10 +33,10 @@ fn hydrostatic_tank_settles_to_rho_g_depth() {
     // The interior pressure field, layer by layer: particles further than 2h from the
     // side walls and the floor and deeper than 2h, binned by depth in layers one spacing thick;
     // each layer's mean pressure against ρ0·g·(its mean depth).
-    let margin = world.kernel.support;
-    let mut profile = PressureProfile::new(world.params.spacing as f64, h0 as f64);
+    let margin = world.kernel().support;
+    let mut profile = PressureProfile::new(world.params().spacing as f64, h0 as f64);
     let mut vmax = 0.0f32;
-    while world.time < t_end {
+    while world.time() < t_end {
         for _ in 0..10 {
             world.step().expect("step");
         }

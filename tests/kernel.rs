@@ -3,7 +3,7 @@
 //! lattice that sets how far each biases the pressure force.
 
 use glam::Vec3;
-use macsph::sph::kernel::{Kernel, Shape};
+use macsph::kernel::{Kernel, Shape};
 
 const SHAPES: [Shape; 3] = [Shape::Spiky, Shape::Wendland, Shape::CubicSpline];
 

@@ -12,12 +12,12 @@ use macsph::world::World;
 /// Every particle is a marker inside an open cell of the grid and inside the container.
 fn assert_markers_inside(world: &World, what: &str) {
     let grid = world.mac_grid().expect("mac mode has a grid");
-    let p = &world.particles;
+    let p = &world.particles();
     for (i, x) in p.x.iter().enumerate() {
         assert!(
-            grid.is_open(x.as_dvec3()) && world.walls.is_fluid(*x),
+            grid.is_open(x.as_dvec3()) && world.walls().is_fluid(*x),
             "{what}, step {}: marker {} at {:?} left the fluid cells",
-            world.step,
+            world.steps(),
             p.id[i],
             x.to_array()
         );
@@ -31,9 +31,9 @@ fn assert_markers_inside(world: &World, what: &str) {
 #[test]
 fn cavity_scene_reaches_the_ghia_profile() {
     let mut world = common::world("cavity.toml");
-    assert_eq!(world.mode.name(), "mac");
+    assert_eq!(world.mode().name(), "mac");
     assert!(world
-        .particles
+        .particles()
         .class
         .iter()
         .all(|&c| c == ParticleClass::Mac));
@@ -44,23 +44,23 @@ fn cavity_scene_reaches_the_ghia_profile() {
     let lid = 1.0;
     let t0 = std::time::Instant::now();
     let mut prev = world.mac_grid().unwrap().velocity(0).to_vec();
-    let mut prev_time = world.time;
+    let mut prev_time = world.time();
     let mut change = f64::INFINITY;
-    while world.time < 40.0 {
+    while world.time() < 40.0 {
         world.step().unwrap_or_else(|e| panic!("{e}"));
         let st = world.mac_stats().unwrap();
-        assert!(st.poisson_converged, "step {}: {st:?}", world.step);
+        assert!(st.poisson_converged, "step {}: {st:?}", world.steps());
         assert_markers_inside(&world, "cavity");
-        if world.step.is_multiple_of(50) {
+        if world.steps().is_multiple_of(50) {
             let u = world.mac_grid().unwrap().velocity(0);
             let dmax = u
                 .iter()
                 .zip(&prev)
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
-            change = dmax / (world.time - prev_time);
+            change = dmax / (world.time() - prev_time);
             prev.copy_from_slice(u);
-            prev_time = world.time;
+            prev_time = world.time();
             if change < 1e-5 * lid {
                 break;
             }
@@ -69,17 +69,17 @@ fn cavity_scene_reaches_the_ghia_profile() {
     assert!(
         change < 1e-5 * lid,
         "not steady at t = {}: {change:e}",
-        world.time
+        world.time()
     );
     let g = world.mac_grid().unwrap();
-    let zmid = 0.5 * world.walls.container.max.z as f64;
+    let zmid = 0.5 * world.walls().container.max.z as f64;
     let at = |x: f64, y: f64| g.velocity_at(DVec3::new(x, y, zmid));
     let worst = centreline_error(&ghia, |y| at(0.5, y).x, |x| at(x, 0.5).y, lid).max * lid;
     println!(
         "cavity through World: steady at t = {:.2} s after {} steps, worst centreline error {:.4} of \
          the lid speed, {:.1} s",
-        world.time,
-        world.step,
+        world.time(),
+        world.steps(),
         worst / lid,
         t0.elapsed().as_secs_f64()
     );
@@ -90,7 +90,7 @@ fn cavity_scene_reaches_the_ghia_profile() {
     // The markers moved with the flow: the fastest is near the lid speed, none faster than it by
     // more than the interpolation allows.
     let vmax = world
-        .particles
+        .particles()
         .v
         .iter()
         .map(|v| v.length())
@@ -107,9 +107,9 @@ fn cavity_scene_reaches_the_ghia_profile() {
 #[test]
 fn mac_tank_scene_stays_at_rest() {
     let mut world = common::world("mac_tank.toml");
-    let x0 = world.particles.x.clone();
+    let x0 = world.particles().x.clone();
     let g = 9.81f64;
-    let height = world.walls.container.size().y as f64;
+    let height = world.walls().container.size().y as f64;
     let vref = (g * height).sqrt();
     for _ in 0..1000 {
         world.step().unwrap_or_else(|e| panic!("{e}"));
@@ -118,16 +118,16 @@ fn mac_tank_scene_stays_at_rest() {
         assert!(
             umax < 1e-6 * vref,
             "step {}: |u|max = {umax:e} m/s ≥ 1e-6·sqrt(gH)",
-            world.step
+            world.steps()
         );
         assert!(world.mac_stats().unwrap().poisson_converged);
     }
     assert_markers_inside(&world, "mac tank");
     let moved = world
-        .particles
+        .particles()
         .x
         .iter()
-        .zip(&world.particles.id)
+        .zip(&world.particles().id)
         .map(|(x, &id)| (*x - x0[id as usize]).length())
         .fold(0.0f32, f32::max);
     assert!(moved < 1e-6, "a marker moved by {moved} m");
@@ -149,9 +149,9 @@ fn mac_tank_scene_stays_at_rest() {
         "pressure deviates from g·depth by {worst:e} m²/s²"
     );
     assert!(
-        world.time > 9.99,
+        world.time() > 9.99,
         "1000 steps of max_dt reach 10 s, got {}",
-        world.time
+        world.time()
     );
 }
 

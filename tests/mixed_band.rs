@@ -51,8 +51,8 @@ fn layout_fault(world: &World) -> Option<String> {
             }
         }
     }
-    let p = &world.particles;
-    let support2 = world.kernel.support * world.kernel.support;
+    let p = &world.particles();
+    let support2 = world.kernel().support * world.kernel().support;
     let active: Vec<_> = (c.nodes.nodes.iter().zip(&c.nodes.active))
         .filter_map(|(n, &on)| on.then_some(n))
         .collect();
@@ -72,19 +72,23 @@ fn layout_fault(world: &World) -> Option<String> {
 #[test]
 fn nodes_see_only_sph_treated_particles_while_the_band_follows_the_crater() {
     let mut world = coarse_drop("mixed", true);
-    let n0 = world.particles.len();
+    let n0 = world.particles().len();
     let m0 = world.total_mass();
     let mut deepest = 0;
     let mut columns = 0;
     let mut checked = 0;
-    while world.time < 0.45 {
+    while world.time() < 0.45 {
         world.step().unwrap_or_else(|e| panic!("{e}"));
         let band = &world.coupling().unwrap().band;
         deepest = deepest.max(band.deepest());
         columns = columns.max(band.dropped_columns());
-        if world.step.is_multiple_of(5) || !band.changed.is_empty() {
+        if world.steps().is_multiple_of(5) || !band.changed.is_empty() {
             if let Some(fault) = layout_fault(&world) {
-                panic!("step {} (t = {:.4} s): {fault}", world.step, world.time);
+                panic!(
+                    "step {} (t = {:.4} s): {fault}",
+                    world.steps(),
+                    world.time()
+                );
             }
             checked += 1;
         }
@@ -97,7 +101,7 @@ fn nodes_see_only_sph_treated_particles_while_the_band_follows_the_crater() {
         columns < 400 / 2,
         "{columns} of 400 columns dropped: the band should follow the crater, not the pool"
     );
-    assert_eq!(world.particles.len(), n0);
+    assert_eq!(world.particles().len(), n0);
     assert_eq!(world.total_mass(), m0);
 }
 
@@ -105,15 +109,15 @@ fn nodes_see_only_sph_treated_particles_while_the_band_follows_the_crater() {
 /// sampled every 0.01 s over `[0.2, 0.44]` s: from the impact's crater to the start of its jet.
 fn centre_gauge(world: &mut World) -> Vec<f32> {
     let centre = world
-        .gauges
+        .gauges()
         .iter()
         .position(|g| g.name == "centre")
         .expect("the drop has a centre gauge");
     let mut out = Vec::new();
     let mut next = 0.2;
-    while world.time < 0.44 {
+    while world.time() < 0.44 {
         world.step().unwrap_or_else(|e| panic!("{e}"));
-        if world.time >= next {
+        if world.time() >= next {
             out.push(world.gauge_heights()[centre]);
             next += 0.01;
         }
@@ -167,7 +171,7 @@ fn a_following_band_repeats_bit_for_bit() {
     // order could drop a column one step earlier and part from the first for good.
     let run = || {
         let mut w = coarse_drop("mixed", true);
-        while w.time < 0.26 {
+        while w.time() < 0.26 {
             w.step().unwrap_or_else(|e| panic!("{e}"));
         }
         w
@@ -176,14 +180,14 @@ fn a_following_band_repeats_bit_for_bit() {
     let band = |w: &World| w.coupling().unwrap().band.dropped();
     assert!(!band(&a).is_empty(), "the band has dropped by 0.26 s");
     assert_eq!(band(&a), band(&b));
-    assert_eq!(a.step, b.step);
-    for i in 0..a.particles.len() {
-        assert_eq!(a.particles.id[i], b.particles.id[i]);
+    assert_eq!(a.steps(), b.steps());
+    for i in 0..a.particles().len() {
+        assert_eq!(a.particles().id[i], b.particles().id[i]);
         assert_eq!(
-            a.particles.x[i].to_array().map(f32::to_bits),
-            b.particles.x[i].to_array().map(f32::to_bits),
+            a.particles().x[i].to_array().map(f32::to_bits),
+            b.particles().x[i].to_array().map(f32::to_bits),
             "particle {}",
-            a.particles.id[i]
+            a.particles().id[i]
         );
     }
 }
@@ -196,14 +200,15 @@ fn the_grid_step_beside_the_far_forces_changes_no_bit() {
     let run = |beside: bool| {
         let mut w = coarse_drop("mixed", true);
         w.set_grid_beside_forces(beside);
-        while w.time < 0.26 {
+        while w.time() < 0.26 {
             w.step().unwrap_or_else(|e| panic!("{e}"));
         }
         w
     };
     let (a, b) = (run(true), run(false));
     let names = |w: &World| {
-        w.stages()
+        w.plan()
+            .stages
             .iter()
             .map(|s| s.stage.name())
             .collect::<Vec<_>>()
@@ -211,10 +216,10 @@ fn the_grid_step_beside_the_far_forces_changes_no_bit() {
     assert!(names(&a).contains(&"mac_step_beside_far_forces"));
     assert!(names(&b).contains(&"mac_momentum_poisson"));
     assert!(!a.coupling().unwrap().band.dropped().is_empty());
-    assert_eq!(a.step, b.step);
+    assert_eq!(a.steps(), b.steps());
     let bits = |v: glam::Vec3| v.to_array().map(f32::to_bits);
-    for i in 0..a.particles.len() {
-        let (pa, pb) = (&a.particles, &b.particles);
+    for i in 0..a.particles().len() {
+        let (pa, pb) = (&a.particles(), &b.particles());
         let id = pa.id[i];
         assert_eq!(id, pb.id[i]);
         assert_eq!(bits(pa.x[i]), bits(pb.x[i]), "x of particle {id}");

@@ -53,10 +53,10 @@ fn field(x: Vec3) -> f32 {
 fn interface_velocity_is_taken_at_the_face_not_at_the_node() {
     let scene = Scene::from_text(TANK).expect("scene");
     let mut world = World::new(scene).expect("world");
-    for i in 0..world.particles.len() {
-        let v = Vec3::new(0.0, field(world.particles.x[i]), 0.0);
-        world.particles.v[i] = v;
-        world.particles.v_half[i] = v;
+    for i in 0..world.particles().len() {
+        let v = Vec3::new(0.0, field(world.particles().x[i]), 0.0);
+        world.particles_mut().v[i] = v;
+        world.particles_mut().v_half[i] = v;
     }
     world.step().expect("step");
     let c = world.coupling().expect("mixed run");

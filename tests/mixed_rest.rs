@@ -45,8 +45,8 @@ z = 0.025
 
 /// Mean of `p − ρ0·g·(η − y)` over the particles of `class` with `lo ≤ y < hi`, and their count.
 fn excess(world: &World, class: ParticleClass, lo: f32, hi: f32, surface: f32) -> (f64, usize) {
-    let p = &world.particles;
-    let rho_g = (world.tait.rho0 * 9.81) as f64;
+    let p = &world.particles();
+    let rho_g = (world.tait().rho0 * 9.81) as f64;
     let (mut sum, mut n) = (0.0, 0);
     for i in 0..p.len() {
         let y = p.x[i].y;
@@ -75,13 +75,13 @@ fn deep_tank_at_rest_is_continuous_across_the_interface() {
     );
     let (n0, mass0) = (world.len(), world.total_mass());
     let t0 = std::time::Instant::now();
-    while world.time < 1.0 {
+    while world.time() < 1.0 {
         world.step().unwrap_or_else(|e| panic!("{e}"));
     }
     println!(
         "{} steps to t = {:.3} s in {:.1} s",
-        world.step,
-        world.time,
+        world.steps(),
+        world.time(),
         t0.elapsed().as_secs_f64()
     );
     assert_eq!(world.len(), n0);
@@ -95,10 +95,10 @@ fn deep_tank_at_rest_is_continuous_across_the_interface() {
         "surface at {surface} m, expected about {height} m"
     );
     let (l, ab, bm) = (layers.sph_mixa, layers.mixa_mixb, layers.mixb_mac);
-    let s = world.params.spacing;
-    let h = world.kernel.h;
+    let s = world.params().spacing;
+    let h = world.kernel().h;
     let depth = (surface - ab) as f64;
-    let tol = 0.02 * (world.tait.rho0 * g) as f64 * depth;
+    let tol = 0.02 * (world.tait().rho0 * g) as f64 * depth;
     // The lattice layer on each side of each boundary.
     let mixb_top = excess(&world, ParticleClass::MixB, ab - s, ab, surface);
     let mixa_bottom = excess(&world, ParticleClass::MixA, ab, ab + s, surface);
@@ -129,7 +129,7 @@ fn deep_tank_at_rest_is_continuous_across_the_interface() {
     }
 
     let vmax_allowed = 0.01 * (g * height).sqrt();
-    let p = &world.particles;
+    let p = &world.particles();
     let mut vmax = 0.0f32;
     let mut checked = 0;
     for i in 0..p.len() {

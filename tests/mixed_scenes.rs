@@ -31,7 +31,7 @@ struct Snapshot {
 
 impl Snapshot {
     fn take(world: &World, s: &mut Snapshot) {
-        let p = &world.particles;
+        let p = &world.particles();
         for i in 0..p.len() {
             let id = p.id[i] as usize;
             s.x[id] = p.x[i];
@@ -58,7 +58,7 @@ fn run(mut world: World, until: f64) -> Outcome {
     let counts = world.class_counts();
     println!(
         "{}: {} particles, classes at start {:?} ({} SPH-treated), layers {:?}",
-        world.scene.name,
+        world.scene().name,
         n0,
         counts,
         counts[0] + counts[1],
@@ -73,7 +73,7 @@ fn run(mut world: World, until: f64) -> Outcome {
         v: vec![Vec3::ZERO; n0],
         class: vec![ParticleClass::Sph; n0],
     };
-    let support2 = world.kernel.support2;
+    let support2 = world.kernel().support2;
     let mut out = Outcome {
         transitions: 0,
         worst_jump_ratio: 0.0,
@@ -82,11 +82,11 @@ fn run(mut world: World, until: f64) -> Outcome {
     };
     let t0 = std::time::Instant::now();
     let mut next_report = 0.25;
-    while world.time < until {
+    while world.time() < until {
         Snapshot::take(&world, &mut snap);
         world.step().unwrap_or_else(|e| panic!("{e}"));
-        let dt = world.dt;
-        let p = &world.particles;
+        let dt = world.dt();
+        let p = &world.particles();
         // Class changes: the speed changes by less than dt·g plus the spread of the neighbours'
         // velocities (the largest |v_j − v_i| within 2h at the start of the step).
         let grid = world.neighbour_grid();
@@ -111,7 +111,7 @@ fn run(mut world: World, until: f64) -> Outcome {
                 jump <= bound,
                 "step {}: particle {id} went {:?} → {:?} and its speed changed by {jump} m/s \
                  (bound dt·g + neighbour spread = {bound} m/s)",
-                world.step,
+                world.steps(),
                 snap.class[id],
                 p.class[i]
             );
@@ -120,25 +120,25 @@ fn run(mut world: World, until: f64) -> Outcome {
         // energy the compressed liquid holds (a weakly compressible liquid at rest gives some of
         // it back as it settles, before anything else happens).
         let e = world.kinetic_energy() + world.potential_energy();
-        let margin = e0 + el0 + world.scripted_work - e;
+        let margin = e0 + el0 + world.scripted_work() - e;
         out.energy_margin = out.energy_margin.min(margin);
         out.total_margin = out
             .total_margin
-            .min(e0 + el0 + world.scripted_work - e - world.elastic_energy());
+            .min(e0 + el0 + world.scripted_work() - e - world.elastic_energy());
         assert!(
             margin >= 0.0,
             "t = {:.4} s: KE + PE = {e:.6} J above its start {e0:.6} J plus the elastic energy {el0:.6} J and the scripted work {:.6} J",
-            world.time,
-            world.scripted_work
+            world.time(),
+            world.scripted_work()
         );
-        if world.time >= next_report {
+        if world.time() >= next_report {
             next_report += 0.25;
             println!(
                 "  t = {:.2} s: KE {:.4} J, PE − PE0 {:+.4} J, scripted work {:.4} J, margin {:.4} J, classes {:?}, max speed {:.3} m/s, {:.0} s",
-                world.time,
+                world.time(),
                 world.kinetic_energy(),
                 e - e0 - world.kinetic_energy(),
-                world.scripted_work,
+                world.scripted_work(),
                 margin,
                 world.class_counts(),
                 world.max_speed(),
@@ -146,7 +146,7 @@ fn run(mut world: World, until: f64) -> Outcome {
             );
         }
     }
-    let p = &world.particles;
+    let p = &world.particles();
     assert_eq!(world.len(), n0, "particle count changed");
     assert_eq!(world.total_mass(), mass0, "total mass changed");
     for i in 0..p.len() {
@@ -156,7 +156,7 @@ fn run(mut world: World, until: f64) -> Outcome {
             p.id[i]
         );
         assert!(
-            world.walls.is_fluid(p.x[i]),
+            world.walls().is_fluid(p.x[i]),
             "particle {} escaped to {:?}",
             p.id[i],
             p.x[i]
@@ -166,9 +166,9 @@ fn run(mut world: World, until: f64) -> Outcome {
         "{}: {} steps to t = {:.3} s in {:.1} s; {} class changes, worst speed jump {:.3} of its \
          bound; smallest energy margin {:.4} J of E0 = {e0:.3} J (+ {el0:.4} J elastic); with the \
          elastic energy counted at every step, {:.4} J",
-        world.scene.name,
-        world.step,
-        world.time,
+        world.scene().name,
+        world.steps(),
+        world.time(),
         t0.elapsed().as_secs_f64(),
         out.transitions,
         out.worst_jump_ratio,

@@ -99,11 +99,11 @@ fn run(mode: Mode) -> Run {
         worst_gain: f64::NEG_INFINITY,
     };
     let mut next = SAMPLE;
-    while world.time < UNTIL {
+    while world.time() < UNTIL {
         world.step().unwrap_or_else(|e| panic!("{mode:?}: {e}"));
         let e = world.kinetic_energy() + world.potential_energy();
         out.worst_gain = out.worst_gain.max(e - budget);
-        if world.time >= next - 1e-9 {
+        if world.time() >= next - 1e-9 {
             next += SAMPLE;
             out.gauges.push(world.gauge_heights());
             out.energy.push(e);

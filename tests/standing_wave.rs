@@ -52,7 +52,7 @@ fn ring(scene: Scene, periods: f64) -> Ringing {
     };
     Sloshing::new(LENGTH, DEPTH, G)
         .ring(&mut world, &schedule, |w, t| {
-            while w.time < t - 1e-12 {
+            while w.time() < t - 1e-12 {
                 w.step().map_err(|e| e.to_string())?;
             }
             Ok(())

@@ -67,7 +67,7 @@ fn record(
         }
         let g = world.mac_grid().expect("a grid");
         let mut f = run::frame(world, obs.wants_velocities());
-        f.grid = Some(run::grid_slice(g, world.tait.rho0));
+        f.grid = Some(run::grid_slice(g, world.tait().rho0));
         let s = f.grid.as_ref().unwrap();
         // The slice sent is the grid's: its cell count, divergences and worst cell.
         let [nx, ny, _] = g.dims();
@@ -235,7 +235,7 @@ fn a_mixed_run_records_the_slice_of_the_shortened_mesh() {
     // After two steps the mesh holds the pool's weight: positive pressures of the order of
     // ρ0·g·depth, none beyond twice the container's height of water.
     let p = &rows[1].numbers["pressure"];
-    let top = 2.0 * world.tait.rho0 as f64 * 9.81 * 0.5;
+    let top = 2.0 * world.tait().rho0 as f64 * 9.81 * 0.5;
     assert!(
         p.iter().all(|&x| x.abs() < top) && p.iter().any(|&x| x > 100.0),
         "pressures {:?}",

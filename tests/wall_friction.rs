@@ -24,7 +24,7 @@ gravity = {}
 fn rough_walls(friction: &str) -> (usize, usize, usize) {
     let text = SCENE.replace("gravity = {}", &format!("gravity = {{}}\n{friction}"));
     let world = common::world_from(&text);
-    let b = &world.boundary;
+    let b = &world.boundary();
     let below = |k: usize| b.packed[k].y < 0.0;
     let rough = (0..b.len()).filter(|&k| b.rough[k]).count();
     let rough_below = (0..b.len()).filter(|&k| b.rough[k] && below(k)).count();
@@ -47,7 +47,7 @@ fn friction_without_a_list_acts_on_every_wall() {
         "gravity = {}",
         "gravity = {}\nwall_friction = { alpha = 0.2 }",
     ));
-    assert!(world.boundary.rough.iter().all(|&r| r));
+    assert!(world.boundary().rough.iter().all(|&r| r));
     let (rough, _, below_floor) = rough_walls("wall_friction = { alpha = 0.2 }");
     assert!(rough > 2 * below_floor);
 }

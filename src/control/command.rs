@@ -13,45 +13,10 @@ use crate::geometry::Aabb;
 pub const MAX_DURATION: f64 = 1e6;
 /// The most steps one `step` command advances.
 pub const MAX_STEPS: u64 = 1_000_000;
-/// The largest acceleration a force may give a set, m/s² (as the scene's `[[force]]`).
-pub const MAX_ACCEL: f32 = 1000.0;
+pub use crate::effects::timed_force::MAX_ACCEL;
 
-/// What a force is given as.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Push {
-    /// An acceleration of every particle of the set, m/s² (added to gravity).
-    Accel(Vec3),
-    /// A total force, N, spread over the set's mass: every particle takes `F / M_set`, with
-    /// `M_set` the set's mass when the command is applied.
-    Newton(Vec3),
-}
-
-/// When a force ends.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Until {
-    /// When stopped (`stop SET`) or replaced by another force on the set.
-    Stopped,
-    /// This long after it is applied, seconds of simulated time.
-    For(f64),
-    /// At this simulated time, seconds (the scene's script).
-    At(f64),
-}
-
-/// A region of space, for `select`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Region {
-    Box(Aabb),
-    Sphere { center: Vec3, radius: f32 },
-}
-
-impl Region {
-    pub fn contains(&self, x: Vec3) -> bool {
-        match *self {
-            Region::Box(b) => b.contains(x),
-            Region::Sphere { center, radius } => (x - center).length_squared() <= radius * radius,
-        }
-    }
-}
+pub use crate::effects::timed_force::{Push, Until};
+pub use crate::geometry::Region;
 
 /// One command.
 #[derive(Clone, Debug, PartialEq)]

@@ -27,8 +27,8 @@
 
 use glam::Vec3;
 
-use super::layout::Layout;
 use crate::particles::ParticleClass;
+use crate::scene::layout::Layout;
 
 /// Squares of the reach lattice per column and axis.
 pub const SUB: usize = 8;

@@ -6,7 +6,7 @@
 //! (eq. 9, [`nodes`]); the MIXB particles take velocity, half-step velocity, acceleration,
 //! pressure and density from the grid and MIXA particles blend the SPH and MAC velocities
 //! (eq. 10 and 11, [`from_grid`]); MIXB and MAC particles are markers the grid moves
-//! ([`markers`]). [`crate::world::World::step`] runs these in the paper's order.
+//! ([`markers`]). [`crate::pipeline::mixed`] runs these in the paper's order.
 //!
 //! The interface condition. The paper gives the grid's top rows "velocities and pressure" from
 //! the SPH nodes. The grid here takes the *velocity* as its boundary condition on the faces
@@ -39,8 +39,6 @@
 //!   same liquid as the band, and with water's 10⁻⁶ m²/s the grid's waves were visibly less damped
 //!   than the pure-SPH run's (surface gauges up to 13 mm apart on the coarse drop after 0.7 s);
 
-mod layout;
-
 pub mod band;
 pub mod classes;
 pub mod from_grid;
@@ -48,7 +46,7 @@ pub mod markers;
 pub mod nodes;
 pub mod sampler;
 
-pub use layout::{check_mode, initial_surface, mixed_cell_size, Layout, LayoutError};
+pub use crate::scene::layout::{initial_surface, mixed_cell_size, Layout, LayoutError};
 
 use glam::{DVec3, Vec3};
 

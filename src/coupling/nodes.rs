@@ -24,10 +24,10 @@ use glam::{DVec3, IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
 use super::band::Band;
+use crate::kernel::Kernel;
 use crate::mac::{CellKind, MacGrid, Prescription};
 use crate::sph::boundary::Boundary;
 use crate::sph::grid::{CellLayout, NeighbourGrid};
-use crate::sph::kernel::Kernel;
 use crate::sph::Gathered;
 
 /// One node: a cell of the grid that is prescribed while its column's node row is at or under it.

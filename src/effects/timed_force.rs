@@ -20,6 +20,30 @@ use rayon::prelude::*;
 use crate::mac::MacGrid;
 use crate::particles::{ParticleClass, Particles};
 
+/// The largest acceleration a force may give a set, m/s² (a scene's `[[force]]` or a command).
+pub const MAX_ACCEL: f32 = 1000.0;
+
+/// What a force is given as.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Push {
+    /// An acceleration of every particle of the set, m/s² (added to gravity).
+    Accel(Vec3),
+    /// A total force, N, spread over the set's mass: every particle takes `F / M_set`, with
+    /// `M_set` the set's mass when the command is applied.
+    Newton(Vec3),
+}
+
+/// When a force ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Until {
+    /// When stopped (`stop SET`) or replaced by another force on the set.
+    Stopped,
+    /// This long after it is applied, seconds of simulated time.
+    For(f64),
+    /// At this simulated time, seconds (the scene's script).
+    At(f64),
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimedForce {
     /// Name of the particle set it pushes.
@@ -36,6 +60,100 @@ impl TimedForce {
     /// Whether the force acts at time `t`.
     pub fn active(&self, t: f64) -> bool {
         self.until.is_none_or(|u| t < u)
+    }
+}
+
+/// A force of the scene's `[[force]]` script, waiting for its start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scripted {
+    /// Simulated time it starts, seconds.
+    pub start: f64,
+    pub set: String,
+    pub push: Push,
+    pub until: Until,
+}
+
+/// The forces a run holds: the script still to start, the active forces (at most one per set, in
+/// set order) and the grid push's scratch.
+#[derive(Clone, Debug, Default)]
+pub struct Forces {
+    script: std::collections::VecDeque<Scripted>,
+    active: Vec<TimedForce>,
+    /// One flag per MAC cell ([`apply_to_grid`]).
+    grid_flags: Vec<bool>,
+    /// A live control source may start forces at any step (the step keeps its forces stage).
+    pub live: bool,
+}
+
+impl Forces {
+    /// The scene's script, in any order (kept by start time).
+    pub fn new(mut script: Vec<Scripted>) -> Self {
+        script.sort_by(|a, b| a.start.total_cmp(&b.start));
+        Self {
+            script: script.into(),
+            ..Self::default()
+        }
+    }
+
+    /// The script still to start, by start time.
+    pub fn script(&self) -> impl Iterator<Item = &Scripted> {
+        self.script.iter()
+    }
+
+    /// Active forces, in set order.
+    pub fn active(&self) -> &[TimedForce] {
+        &self.active
+    }
+
+    /// Whether a step may hold a force: a script, or a live source.
+    pub fn declared(&self) -> bool {
+        self.live || !self.script.is_empty() || !self.active.is_empty()
+    }
+
+    /// The next scripted force due at time `t`, taken off the script.
+    pub fn next_due(&mut self, t: f64) -> Option<Scripted> {
+        if self.script.front().is_some_and(|s| t >= s.start) {
+            self.script.pop_front()
+        } else {
+            None
+        }
+    }
+
+    /// End the forces whose time is over at `t`; returns their sets' names.
+    pub fn end_expired(&mut self, t: f64) -> Vec<String> {
+        let mut ended = Vec::new();
+        self.active.retain(|f| {
+            let on = f.active(t);
+            if !on {
+                ended.push(f.set.clone());
+            }
+            on
+        });
+        ended
+    }
+
+    /// Start `force`, replacing the force its set had.
+    pub fn start(&mut self, force: TimedForce) {
+        self.active.retain(|f| f.bit != force.bit);
+        let at = self.active.partition_point(|f| f.bit < force.bit);
+        self.active.insert(at, force);
+    }
+
+    /// Stop the force on the set of membership `bit`; false when none acted.
+    pub fn stop(&mut self, bit: u64) -> bool {
+        let before = self.active.len();
+        self.active.retain(|f| f.bit != bit);
+        self.active.len() != before
+    }
+
+    /// Stop every force; returns their sets' names.
+    pub fn stop_all(&mut self) -> Vec<String> {
+        self.active.drain(..).map(|f| f.set).collect()
+    }
+
+    /// [`apply_to_grid`] with the active forces.
+    pub fn push_grid(&mut self, grid: &mut MacGrid, p: &Particles, dt: f64, rho0: f64) -> f64 {
+        apply_to_grid(&self.active, grid, p, dt, rho0, &mut self.grid_flags)
     }
 }
 

@@ -13,7 +13,7 @@
 use glam::Vec3A;
 
 use super::{Pair, PairTerm, StateNeed};
-use crate::sph::kernel::Kernel;
+use crate::kernel::Kernel;
 
 #[derive(Clone, Copy, Debug)]
 pub struct Xsph {

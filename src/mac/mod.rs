@@ -48,6 +48,7 @@ mod momentum;
 mod multigrid;
 mod params;
 mod poisson;
+mod system;
 mod topology;
 
 pub use params::{MacParamError, MacParams, PoissonSolver, WallKind, WallOverrides};

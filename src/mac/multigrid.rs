@@ -15,7 +15,7 @@
 //! Pre- and post-smoothing are adjoint and `R ∝ Pᵀ`, so the V-cycle is a fixed symmetric
 //! positive-definite operator, as conjugate gradients needs.
 
-use super::poisson::System;
+use super::system::System;
 use super::CellKind;
 use rayon::prelude::*;
 

@@ -1,6 +1,6 @@
 //! Per-step metrics: the column set of a run, the values of one row, and the CSV writer.
 
-pub mod gauge;
+pub mod diagnostics;
 pub mod sloshing;
 
 use std::fs::File;
@@ -53,7 +53,7 @@ pub fn column_names(world: &World) -> Arc<[String]> {
         world
             .stages()
             .iter()
-            .map(|s| format!("stage_{}_ms", s.stage.name())),
+            .map(|s| format!("stage_{}_ms", s.name())),
     );
     names.extend(world.gauges.iter().map(|g| format!("gauge_{}", g.name)));
     for set in scene_sets(world) {
@@ -106,7 +106,7 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
     }
     values.extend(world.stage_ms().iter().copied());
     values.extend(world.gauge_heights().into_iter().map(|h| h as f64));
-    for s in crate::control::sets::stats(&world.particles, scene_sets(world).len()) {
+    for s in crate::sets::stats(&world.particles, scene_sets(world).len()) {
         values.extend([s.com.y, s.velocity.length()]);
     }
     MetricsRow {

@@ -3,6 +3,7 @@
 //! contradictory settings before any step runs.
 
 mod error;
+pub mod layout;
 mod schema;
 mod validate;
 

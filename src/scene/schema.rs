@@ -204,7 +204,7 @@ pub struct ParticleParams {
     pub h: Option<f32>,
     /// The smoothing kernel's shape. Default the paper's spiky kernel (eq. 7).
     #[serde(default)]
-    pub kernel: crate::sph::kernel::Shape,
+    pub kernel: crate::kernel::Shape,
     /// How the walls take a fluid particle's pressure (see [`crate::sph::WallMirror`]):
     /// `"gradient"` (default) or `"hydrostatic"`.
     #[serde(default)]

@@ -390,7 +390,7 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
         }
         match (fs.acceleration, fs.force) {
             (Some(a), None) => {
-                if !finite3(a) || Vec3::from(a).length() > crate::control::command::MAX_ACCEL {
+                if !finite3(a) || Vec3::from(a).length() > crate::effects::timed_force::MAX_ACCEL {
                     return Err(loc.error(
                         &format!("{field}.acceleration"),
                         "must be finite and below 1000 m/s²",
@@ -444,7 +444,7 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
     }
 
     // What the mode needs: `mac` a closed, filled domain; `mixed` its layers and mesh.
-    if let Err(e) = crate::coupling::check_mode(spec) {
+    if let Err(e) = super::layout::check_mode(spec) {
         return Err(loc.error(&e.field, e.message));
     }
     Ok(())

@@ -2,17 +2,19 @@
 //! by the continuity equation, the symmetric pressure force, leap-frog (eq. 8).
 
 pub mod boundary;
+pub mod check;
 pub mod grid;
-pub mod kernel;
+pub mod integrate;
+pub mod terms;
 
 use glam::{Mat3A, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use crate::effects::{DensityTerm, Pair, PairTerm};
+use crate::kernel::Kernel;
 use crate::particles::{DisjointWrites, ParticleClass, Particles};
 use boundary::Boundary;
 use grid::NeighbourGrid;
-use kernel::Kernel;
 
 /// The Tait equation of state (eq. 6): `p = P0·((ρ/ρ0)^7 − 1)`.
 #[derive(Clone, Copy, Debug)]

@@ -25,7 +25,7 @@ use super::grid;
 use super::layout::{self, TIMELINE_SIM_TIME, TIMELINE_STEP};
 use crate::observe::{Frame, GridSlice, Layers, LogLevel, MetricsRow, Observer, RunInfo};
 use crate::particles::ParticleClass;
-use crate::world::BlowUp;
+use crate::sph::check::BlowUp;
 
 /// What happens when the recorder falls behind the simulation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

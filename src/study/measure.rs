@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use glam::DVec3;
 
-use crate::metrics::gauge::Gauge;
+use crate::gauge::Gauge;
 use crate::metrics::sloshing::{Schedule, Sloshing};
 use crate::metrics::surge_front;
 use crate::scene::{GaugeSpec, Scene};
@@ -383,7 +383,7 @@ pub fn drop_trace(scene: Scene, kind: &Kind) -> Result<(Measured, DropTrace), St
         if k % per_field == 0 {
             trace
                 .field
-                .extend(field.iter().map(|g| g.height(&w) as f64));
+                .extend(field.iter().map(|g| w.gauge_height(g) as f64));
         }
     }
     let mut m = Measured::new(&w, &clock);

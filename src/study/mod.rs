@@ -53,7 +53,7 @@ pub enum Setting {
     /// SPH's numerical speed of sound, m/s.
     SoundSpeed(f32),
     /// The smoothing kernel's shape (`particles.kernel`).
-    Kernel(crate::sph::kernel::Shape),
+    Kernel(crate::kernel::Shape),
     /// The mixed model's band: following the surface (`[mixed.follow]` with its defaults
     /// unless the scene gives its own) or held at `l`.
     Band(bool),

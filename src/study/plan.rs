@@ -1,9 +1,9 @@
 //! What the studies sweep. The full study is run by hand (about half an hour on 2 busy cores); the
 //! quick one is a smoke check of the whole pipeline at tiny resolutions and short times.
 
+use crate::kernel::Shape;
 use crate::mac::PoissonSolver;
 use crate::scene::Mode as SolverMode;
-use crate::sph::kernel::Shape;
 
 use super::measure::Kind;
 use super::{Setting, Study};

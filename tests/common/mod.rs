@@ -67,17 +67,17 @@ pub fn line_of(text: &str, needle: &str) -> usize {
 
 /// Assert no fluid particle is outside the container or inside a solid.
 pub fn assert_contained(world: &World, context: &str) {
-    for (i, x) in world.particles.x.iter().enumerate() {
+    for (i, x) in world.particles().x.iter().enumerate() {
         assert!(
-            world.walls.container.contains(*x),
+            world.walls().container.contains(*x),
             "{context}: particle {} at {x:?} outside the container",
-            world.particles.id[i]
+            world.particles().id[i]
         );
-        for s in &world.walls.solids {
+        for s in &world.walls().solids {
             assert!(
                 !s.contains_strict(*x, 0.0),
                 "{context}: particle {} at {x:?} inside a solid",
-                world.particles.id[i]
+                world.particles().id[i]
             );
         }
     }

@@ -11,10 +11,23 @@
 use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
 
+use crate::geometry::Aabb;
+use crate::kernel::Kernel;
+use crate::particles::Particles;
 use crate::scene::GaugeSpec;
 use crate::sph::boundary::Boundary;
-use crate::sph::kernel::Kernel;
-use crate::world::World;
+
+/// What a gauge reads besides the particles, fixed for a run.
+#[derive(Clone, Copy, Debug)]
+pub struct GaugeFrame<'a> {
+    pub kernel: &'a Kernel,
+    /// Rest density `ρ0`, kg/m³.
+    pub rho0: f32,
+    /// The container: the gauge samples from its floor to its top.
+    pub container: &'a Aabb,
+    /// Particle spacing `s`, metres (the samples are `s/4` apart).
+    pub spacing: f32,
+}
 
 #[derive(Clone, Debug)]
 pub struct Gauge {
@@ -43,11 +56,10 @@ impl Gauge {
     }
 
     /// Surface height, metres (the floor's height when there is no liquid at the gauge).
-    pub fn height(&self, world: &World) -> f32 {
-        let k = &world.kernel;
-        let p = &world.particles;
+    pub fn height(&self, p: &Particles, frame: &GaugeFrame) -> f32 {
+        let k = frame.kernel;
         let (gx, gz) = (self.x, self.z);
-        let inv_rho0 = 1.0 / world.tait.rho0;
+        let inv_rho0 = 1.0 / frame.rho0;
         // Fluid particles carry `+m/ρ0`, wall particles `−ψ/ρ0`: one list, split by sign.
         let mut near: Vec<Vec4> =
             p.x.par_iter()
@@ -61,7 +73,7 @@ impl Gauge {
                 .iter()
                 .map(|w| w.truncate().extend(-w.w * inv_rho0)),
         );
-        let c = &world.walls.container;
+        let c = frame.container;
         let floor = c.min.y;
         let phi = |y: f32| -> f32 {
             let g = Vec3A::new(gx, y, gz);
@@ -86,7 +98,7 @@ impl Gauge {
                 liquid / open
             }
         };
-        let dy = 0.25 * world.params.spacing;
+        let dy = 0.25 * frame.spacing;
         let mut y_prev = floor;
         let mut phi_prev = phi(floor);
         if phi_prev < 0.5 {

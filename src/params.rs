@@ -5,6 +5,11 @@
 //! The mixed model's interface limit is not among them: the coupling fixes it for the run
 //! (every particle keeps its class band and mass, see [`crate::coupling`]).
 
+use crate::coupling;
+use crate::effects::ArtificialViscosity;
+use crate::scene::{Mode, ViscositySpec};
+use crate::world::World;
+
 /// A parameter that can change during a run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Param {
@@ -82,6 +87,58 @@ impl Param {
                 self.name(),
                 self.field()
             ))
+        }
+    }
+}
+
+// The parameters as the animator's controller reads and changes them.
+impl World {
+    /// A changeable parameter's value, `None` when the scene does not declare its effect.
+    pub fn parameter(&self, p: Param) -> Option<f32> {
+        let spec = &self.scene.spec;
+        // The grid alone has no SPH particles to tune; only its step bound applies.
+        if self.mode == Mode::Mac && p != Param::MaxDt {
+            return None;
+        }
+        match p {
+            Param::Viscosity => match spec.effects.viscosity {
+                Some(ViscositySpec::Artificial { alpha }) => Some(alpha),
+                // XSPH's ε is another coefficient: the artificial α is not declared.
+                Some(ViscositySpec::Xsph { .. }) | None => None,
+            },
+            Param::WallFriction => spec.effects.wall_friction.as_ref().map(|f| f.alpha),
+            Param::Cfl => Some(self.params.cfl),
+            Param::MaxDt => Some(self.params.max_dt),
+        }
+    }
+
+    /// Change a parameter (checked by [`Param::check`], declared: [`World::parameter`]); the
+    /// scene's field follows, so the plan's descriptions stay true.
+    pub fn set_parameter(&mut self, p: Param, value: f32) {
+        let (c0, h) = (self.params.c0, self.kernel.h);
+        let spec = &mut self.scene.spec;
+        match p {
+            Param::Viscosity => {
+                spec.effects.viscosity = Some(ViscositySpec::Artificial { alpha: value });
+                self.effects.viscosity = Some(ArtificialViscosity::new(value, c0, h));
+                if let (Some(mac), Some(_)) = (self.mac.as_mut(), self.coupling.as_ref()) {
+                    mac.grid.nu = coupling::grid_viscosity(spec);
+                }
+            }
+            Param::WallFriction => {
+                if let Some(f) = spec.effects.wall_friction.as_mut() {
+                    f.alpha = value;
+                }
+                self.effects.wall_friction = Some(ArtificialViscosity::new(value, c0, h));
+            }
+            Param::Cfl => {
+                spec.time.cfl = value;
+                self.params.cfl = value;
+            }
+            Param::MaxDt => {
+                spec.time.max_dt = value;
+                self.params.max_dt = value;
+            }
         }
     }
 }

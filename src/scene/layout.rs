@@ -14,7 +14,7 @@
 //! the lowest row whose centre is at least `2h` above `l`, so the nodes see pure SPH particles
 //! only. The stricter choice keeps the MIXA particles, whose velocity is blended towards the
 //! grid's, out of the values the grid is given. The grid takes the interface's normal velocity
-//! at the centres of row `j`'s lower faces, half a cell under the nodes ([`super::nodes`]); their
+//! at the centres of row `j`'s lower faces, half a cell under the nodes ([`crate::coupling::nodes`]); their
 //! supports may reach up to half a cell further down, into the top of MIXA, where the kernel's
 //! weights are smallest. Asking the faces too to be `2h` above `l` raises the mesh a row in some
 //! layouts: on the cubes (row 8 instead of 7) the nodes came 0.025 m nearer the surface, the band
@@ -28,7 +28,7 @@
 //! dissipating (7.3 J lost by 2 s, pure SPH 8.1 J).
 //! Rows below `j` are fluid and hold the MAC bulk, the MIXB and MIXA bands and the bottom of the
 //! SPH band. This is the layout of every column while the band is flat; a band that follows the
-//! surface ([`super::band`]) shifts a column's limit, bands and node row down together, whole
+//! surface ([`crate::coupling::band`]) shifts a column's limit, bands and node row down together, whole
 //! cells at a time, so the same rules hold column by column.
 
 use glam::{DVec3, Vec3};
