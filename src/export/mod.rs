@@ -19,6 +19,9 @@
 //! file is written whole under a temporary name (`.<name>.part`) and then renamed, so a run
 //! that is stopped or killed leaves each finished frame complete and no half-written file
 //! under a final name. [`recording`] converts an existing `.rrd` the same way.
+//!
+//! Why one file of some 750 lines: about 660 of code (frames, the observer, its thread and its
+//! arguments, which share the counters) and its unit tests. Formats and surfaces have their own.
 
 mod formats;
 pub mod recording;

@@ -1,5 +1,9 @@
 //! Weakly compressible SPH as in the paper: kernel (eq. 7), Tait equation (eq. 6), density
 //! by the continuity equation, the symmetric pressure force, leap-frog (eq. 8).
+//!
+//! Why one file of some 720 lines (and its unit tests): the gather, the fused neighbour pass and
+//! the scatter share one private layout of the gathered particles, and split apart each would
+//! expose it. The kernels, pair terms, integration and checks have files of their own.
 
 pub mod boundary;
 pub mod check;
