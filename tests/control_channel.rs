@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::scene::tank;
+
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::process::{Command, Stdio};
@@ -17,32 +19,17 @@ use macsph::metrics::MemoryMetrics;
 use macsph::run::{run, run_controlled, RunOptions};
 use macsph::world::World;
 
-const SCENE: &str = r#"
-[container]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.3, 0.1]
-
-[particles]
-spacing = 0.02
-
-[fluid]
-speed_of_sound = 20.0
-
-[[block]]
-name = "pool"
-box = { min = [0.0, 0.0, 0.0], max = [0.3, 0.1, 0.1] }
-
-[[block]]
-name = "left"
-box = { min = [0.02, 0.04, 0.02], max = [0.1, 0.1, 0.08] }
-
-[effects]
-gravity = {}
-viscosity = { model = "artificial", alpha = 0.02 }
-
-[time]
-end = 10.0
-"#;
+/// Two blocks in a pool, the left one the set the tests push.
+fn scene() -> String {
+    tank([0.3, 0.3, 0.1], 0.02)
+        .sound(20.0)
+        .block("pool", [0.0, 0.0, 0.0], [0.3, 0.1, 0.1])
+        .block("left", [0.02, 0.04, 0.02], [0.1, 0.1, 0.08])
+        .gravity()
+        .viscosity(0.02)
+        .end(10.0)
+        .text()
+}
 
 const STEPS: u64 = 150;
 
@@ -92,14 +79,14 @@ fn steps(n: u64) -> RunOptions {
 }
 
 fn scripted() -> World {
-    let mut w = common::world_from(&format!("{SCENE}\n{SCRIPT}"));
+    let mut w = common::world_from(&format!("{}\n{SCRIPT}", scene()));
     run(&mut w, &mut [], &steps(STEPS)).expect("scripted run");
     w
 }
 
 /// A paused live run on a thread; returns the port and the handle giving back the world.
 fn live(paused: bool, n: u64) -> (ControlServer, thread::JoinHandle<(World, MemoryMetrics)>) {
-    let mut w = common::world_from(SCENE);
+    let mut w = common::world_from(&scene());
     let (remote, inbox) = control::channel();
     let server = ControlServer::bind(control::tcp::parse_addr("0").unwrap(), remote).unwrap();
     let mut c = control::Controller::new(Some(inbox));
@@ -172,8 +159,8 @@ fn console_command_equals_the_script_and_bad_input_is_answered() {
     let dir = std::env::temp_dir().join(format!("macsph-control-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (live_scene, script_scene) = (dir.join("live.toml"), dir.join("script.toml"));
-    std::fs::write(&live_scene, SCENE).unwrap();
-    std::fs::write(&script_scene, format!("{SCENE}\n{SCRIPT}")).unwrap();
+    std::fs::write(&live_scene, scene()).unwrap();
+    std::fs::write(&script_scene, format!("{}\n{SCRIPT}", scene())).unwrap();
     let bin = env!("CARGO_BIN_EXE_macsph");
     let csv = |name: &str| dir.join(name);
     let n = STEPS.to_string();
@@ -277,7 +264,7 @@ fn port_binds_loopback_unless_a_host_is_given() {
 
 #[test]
 fn half_lines_megabyte_lines_and_floods_do_not_disturb_the_run() {
-    let mut quiet = common::world_from(SCENE);
+    let mut quiet = common::world_from(&scene());
     run(&mut quiet, &mut [], &steps(STEPS)).unwrap();
 
     let (server, run) = live(true, STEPS);
@@ -336,7 +323,7 @@ fn a_full_queue_answers_busy_and_changes_nothing() {
     assert_eq!(remote.queued(), control::QUEUE);
     let busy = remote.submit("force left 0 1 0", Source::Console);
     assert!(busy.starts_with("error busy"), "{busy}");
-    let mut w = common::world_from(SCENE);
+    let mut w = common::world_from(&scene());
     let mut c = control::Controller::new(Some(inbox));
     w.declare_live_forces();
     c.drain(&mut w);
@@ -352,7 +339,7 @@ fn a_full_queue_answers_busy_and_changes_nothing() {
 #[test]
 fn applied_commands_and_forces_are_in_the_recording() {
     let path = std::env::temp_dir().join(format!("macsph-control-{}.rrd", std::process::id()));
-    let mut w = common::world_from(&format!("{SCENE}\n{SCRIPT}\n[output]\nfps = 500\n"));
+    let mut w = common::world_from(&format!("{}\n{SCRIPT}\n[output]\nfps = 500\n", scene()));
     let args = macsph::stream::StreamArgs {
         save: Some(path.clone()),
         ..Default::default()
@@ -377,7 +364,7 @@ fn applied_commands_and_forces_are_in_the_recording() {
 
 #[test]
 fn a_force_in_newtons_is_spread_over_the_set_mass() {
-    let mut w = common::world_from(SCENE);
+    let mut w = common::world_from(&scene());
     let (remote, inbox) = control::channel();
     let mut c = control::Controller::new(Some(inbox));
     w.declare_live_forces();
@@ -399,7 +386,7 @@ fn a_force_in_newtons_is_spread_over_the_set_mass() {
 
 #[test]
 fn a_parameter_change_keeps_the_forces_acting() {
-    let mut w = common::world_from(&format!("{SCENE}\n{SCRIPT}"));
+    let mut w = common::world_from(&format!("{}\n{SCRIPT}", scene()));
     let (remote, inbox) = control::channel();
     let mut c = control::Controller::new(Some(inbox));
     w.declare_live_forces();

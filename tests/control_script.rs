@@ -3,31 +3,25 @@
 
 mod common;
 
+use common::scene::tank;
+
 use std::path::Path;
 
 use macsph::scene::Scene;
 
-const BASE: &str = r#"
-[container]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.3, 0.1]
-
-[particles]
-spacing = 0.02
-
-[fluid]
-speed_of_sound = 20.0
-
-[[block]]
-name = "water"
-box = { min = [0.0, 0.0, 0.0], max = [0.3, 0.1, 0.1] }
-
-[effects]
-gravity = {}
-"#;
+fn base() -> String {
+    tank([0.3, 0.3, 0.1], 0.02)
+        .sound(20.0)
+        .block("water", [0.0, 0.0, 0.0], [0.3, 0.1, 0.1])
+        .gravity()
+        .text()
+}
 
 fn parse(forces: &str) -> Result<Scene, macsph::scene::SceneError> {
-    Scene::parse(Path::new("scenes/test.toml"), format!("{BASE}\n{forces}"))
+    Scene::parse(
+        Path::new("scenes/test.toml"),
+        format!("{}\n{forces}", base()),
+    )
 }
 
 #[test]
@@ -50,7 +44,7 @@ fn overlapping_windows_on_one_set_are_refused_with_their_line() {
         msg.contains("force[1].start") && msg.contains("overlaps force[0]"),
         "{msg}"
     );
-    let line = common::line_of(&format!("{BASE}\n{text}"), "start = 0.2");
+    let line = common::line_of(&format!("{}\n{text}", base()), "start = 0.2");
     assert!(
         msg.contains(&format!("test.toml:{line}:")),
         "{msg} (line {line})"

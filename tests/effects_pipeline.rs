@@ -4,6 +4,8 @@
 
 mod common;
 
+use common::scene::tank;
+
 use std::path::Path;
 
 use macsph::observe::Observer;
@@ -13,25 +15,17 @@ use macsph::stage::Stage;
 use macsph::stream::{self, decode_rrd, StreamArgs};
 use macsph::world::World;
 
-const BASE: &str = r#"
-[container]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.2, 0.02]
-
-[particles]
-spacing = 0.005
-
-[fluid]
-speed_of_sound = 20.0
-
-[[block]]
-name = "water"
-box = { min = [0.0, 0.0, 0.0], max = [0.08, 0.12, 0.02] }
-"#;
+fn base() -> String {
+    tank([0.2, 0.2, 0.02], 0.005)
+        .sound(20.0)
+        .block("water", [0.0, 0.0, 0.0], [0.08, 0.12, 0.02])
+        .text()
+}
 
 fn world(effects: &str, density: &str) -> World {
     common::world_from(&format!(
-        "{BASE}\n[density]\n{density}\n\n[effects]\n{effects}\n"
+        "{}\n[density]\n{density}\n\n[effects]\n{effects}\n",
+        base()
     ))
 }
 
@@ -230,7 +224,7 @@ fn undeclared_effects_allocate_no_state() {
 
 #[test]
 fn bad_effect_declarations_are_refused() {
-    let text = |effects: &str| format!("{BASE}\n[effects]\n{effects}\n");
+    let text = |effects: &str| format!("{}\n[effects]\n{effects}\n", base());
     let parse = |effects: &str| {
         Scene::parse(Path::new("scenes/fx.toml"), text(effects)).expect_err("must be refused")
     };

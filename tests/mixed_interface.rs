@@ -4,41 +4,26 @@
 //! vertical velocity there changes by about 40 % over half a cell), and the mixed crater went
 //! about 10 mm deeper than the pure-SPH one.
 
+mod common;
+
+use common::scene::tank;
 use glam::Vec3;
 use macsph::scene::Scene;
 use macsph::world::World;
 
 /// 0.2 × 0.4 m of water, quasi-2D (0.05 m thick), spacing 0.01 m, cells of 0.025 m; the limit
 /// 0.15 m below the surface, so the nodes sit 0.09 m under it, in full SPH support.
-const TANK: &str = r#"
-mode = "mixed"
-
-[container]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.45, 0.05]
-
-[particles]
-spacing = 0.01
-
-[fluid]
-speed_of_sound = 30.0
-
-[[block]]
-name = "water"
-box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.4, 0.05] }
-
-[time]
-end = 1.0
-
-[effects]
-gravity = {}
-
-[mixed]
-depth = 0.15
-
-[mac]
-cell_size = 0.025
-"#;
+fn tank_scene() -> String {
+    tank([0.2, 0.45, 0.05], 0.01)
+        .mode("mixed")
+        .sound(30.0)
+        .block("water", [0.0, 0.0, 0.0], [0.2, 0.4, 0.05])
+        .end(1.0)
+        .gravity()
+        .field("mixed", "depth = 0.15")
+        .field("mac", "cell_size = 0.025")
+        .text()
+}
 
 /// The SPH velocity field set on every particle: vertical, linear in height, 2 s⁻¹.
 fn field(x: Vec3) -> f32 {
@@ -51,7 +36,7 @@ fn field(x: Vec3) -> f32 {
 /// the field's at the node.
 #[test]
 fn interface_velocity_is_taken_at_the_face_not_at_the_node() {
-    let scene = Scene::from_text(TANK).expect("scene");
+    let scene = Scene::from_text(&tank_scene()).expect("scene");
     let mut world = World::new(scene).expect("world");
     for i in 0..world.particles().len() {
         let v = Vec3::new(0.0, field(world.particles().x[i]), 0.0);

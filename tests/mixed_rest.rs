@@ -1,47 +1,29 @@
 //! A deep tank at rest in mixed mode: after settling, the pressure is continuous across the
 //! interface and the particles there are still.
 
+mod common;
+
+use common::scene::tank;
 use macsph::particles::ParticleClass;
 use macsph::scene::Scene;
 use macsph::world::World;
 
 /// 0.3 × 0.4 m of water, quasi-2D (5 particles, 2 MAC cells thick), spacing 0.01 m; the
 /// SPH/MIXA limit 0.15 m below the surface: 12 × 12 × 2 MAC cells hold the bulk under it.
-const TANK: &str = r#"
-mode = "mixed"
-
-[container]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.45, 0.05]
-
-[particles]
-spacing = 0.01
-
-[fluid]
-speed_of_sound = 30.0      # 10 × sqrt(2·g·H)
-
-[[block]]
-name = "water"
-box = { min = [0.0, 0.0, 0.0], max = [0.3, 0.4, 0.05] }
-
-[time]
-end = 1.0
-
-[effects]
-gravity = {}
-viscosity = { model = "artificial", alpha = 0.05 }
-
-[mixed]
-depth = 0.15
-
-[mac]
-cell_size = 0.025
-
-[[gauge]]
-name = "centre"
-x = 0.15
-z = 0.025
-"#;
+fn tank_scene() -> String {
+    tank([0.3, 0.45, 0.05], 0.01)
+        .mode("mixed")
+        // 10 × sqrt(2·g·H)
+        .sound(30.0)
+        .block("water", [0.0, 0.0, 0.0], [0.3, 0.4, 0.05])
+        .end(1.0)
+        .gravity()
+        .viscosity(0.05)
+        .field("mixed", "depth = 0.15")
+        .field("mac", "cell_size = 0.025")
+        .gauge("centre", 0.15, 0.025)
+        .text()
+}
 
 /// Mean of `p − ρ0·g·(η − y)` over the particles of `class` with `lo ≤ y < hi`, and their count.
 fn excess(world: &World, class: ParticleClass, lo: f32, hi: f32, surface: f32) -> (f64, usize) {
@@ -65,7 +47,7 @@ fn excess(world: &World, class: ParticleClass, lo: f32, hi: f32, surface: f32) -
 /// `sqrt(g·H)`, and so does the grid; particle count and mass are unchanged.
 #[test]
 fn deep_tank_at_rest_is_continuous_across_the_interface() {
-    let scene = Scene::from_text(TANK).unwrap_or_else(|e| panic!("{e}"));
+    let scene = Scene::from_text(&tank_scene()).unwrap_or_else(|e| panic!("{e}"));
     let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
     let layers = world.layers().expect("mixed mode");
     let counts = world.class_counts();

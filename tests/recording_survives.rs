@@ -4,6 +4,8 @@
 
 mod common;
 
+use common::scene::tank;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -13,30 +15,15 @@ use macsph::run::{run, RunError, RunOptions};
 use macsph::stream::{self, decode_rrd, layout, StreamArgs};
 
 /// A quasi-2D dam break of about 800 particles.
-const SCENE: &str = r#"
-[container]
-min = [0.0, 0.0, 0.0]
-max = [0.4, 0.3, 0.04]
-
-[particles]
-spacing = 0.01
-
-[fluid]
-speed_of_sound = 30.0
-
-[[block]]
-name = "column"
-box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.2, 0.04] }
-
-[time]
-end = 100.0
-
-[effects]
-gravity = {}
-
-[output]
-fps = 200
-"#;
+fn scene() -> String {
+    tank([0.4, 0.3, 0.04], 0.01)
+        .sound(30.0)
+        .block("column", [0.0, 0.0, 0.0], [0.1, 0.2, 0.04])
+        .end(100.0)
+        .gravity()
+        .field("output", "fps = 200")
+        .text()
+}
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("macsph-survives-{}", std::process::id()));
@@ -65,7 +52,7 @@ fn expected_frames(times: &[f64], fps: f64) -> usize {
 fn a_blow_up_leaves_a_readable_recording_without_nan() {
     // 40 healthy steps, then one of 100 s forced by the test hook.
     let path = tmp("blow_up.rrd");
-    let mut world = common::world_from(SCENE);
+    let mut world = common::world_from(&scene());
     for _ in 0..40 {
         world.step().unwrap();
     }
@@ -131,13 +118,13 @@ fn wait_for_file(path: &Path, limit: Duration) {
 
 #[test]
 fn ctrl_c_finishes_the_recording_with_every_frame_so_far() {
-    let scene = tmp("sigint.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    let scene_path = tmp("sigint.toml");
+    std::fs::write(&scene_path, scene()).unwrap();
     let rrd = tmp("sigint.rrd");
     let csv = tmp("sigint.csv");
     let child = Command::new(env!("CARGO_BIN_EXE_macsph"))
         .arg("run")
-        .arg(&scene)
+        .arg(&scene_path)
         .arg("--save")
         .arg(&rrd)
         .arg("--metrics")

@@ -3,26 +3,18 @@
 
 mod common;
 
-const SCENE: &str = r#"
-mode = "sph"
+use common::scene::tank;
 
-[container]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.2, 0.1]
-
-[particles]
-spacing = 0.02
-
-[[block]]
-name = "water"
-box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.1, 0.1] }
-
-[effects]
-gravity = {}
-"#;
+fn scene() -> String {
+    tank([0.2, 0.2, 0.1], 0.02)
+        .mode("sph")
+        .block("water", [0.0, 0.0, 0.0], [0.1, 0.1, 0.1])
+        .gravity()
+        .text()
+}
 
 fn rough_walls(friction: &str) -> (usize, usize, usize) {
-    let text = SCENE.replace("gravity = {}", &format!("gravity = {{}}\n{friction}"));
+    let text = scene().replace("gravity = {}", &format!("gravity = {{}}\n{friction}"));
     let world = common::world_from(&text);
     let b = &world.boundary();
     let below = |k: usize| b.packed[k].y < 0.0;
@@ -43,7 +35,7 @@ fn friction_on_the_floor_acts_on_the_floor_particles_alone() {
 
 #[test]
 fn friction_without_a_list_acts_on_every_wall() {
-    let world = common::world_from(&SCENE.replace(
+    let world = common::world_from(&scene().replace(
         "gravity = {}",
         "gravity = {}\nwall_friction = { alpha = 0.2 }",
     ));
@@ -55,7 +47,7 @@ fn friction_without_a_list_acts_on_every_wall() {
 #[test]
 fn explain_names_the_walls_the_friction_acts_on() {
     let with = |friction: &str| {
-        common::world_from(&SCENE.replace("gravity = {}", &format!("gravity = {{}}\n{friction}")))
+        common::world_from(&scene().replace("gravity = {}", &format!("gravity = {{}}\n{friction}")))
             .effect_lines()
             .into_iter()
             .find(|l| l.starts_with("wall_friction"))

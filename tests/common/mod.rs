@@ -7,6 +7,8 @@ use macsph::scene::Scene;
 use macsph::study::reference::References;
 use macsph::world::World;
 
+pub mod scene;
+
 /// Path of a file under the repository.
 pub fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
