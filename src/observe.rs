@@ -181,7 +181,7 @@ pub enum LogLevel {
 }
 
 /// A line of the run's log, at the step and simulated time it was written.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LogLine {
     pub step: u64,
     pub time: f64,

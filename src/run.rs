@@ -187,6 +187,7 @@ pub fn run_controlled(
     observers: &mut [&mut dyn Observer],
     opts: &RunOptions,
 ) -> Result<RunSummary, RunError> {
+    // Before the observers learn the step's stages (the metrics' columns name them).
     if control.is_live() {
         world.declare_live_forces();
     }

@@ -1,6 +1,6 @@
 //! The stages a step is assembled from: the vocabulary [`crate::pipeline`] writes each mode's
-//! step in, and what the world records of the step it assembled (which stages, how long each
-//! took).
+//! step in, and the world records its assembled step in (which stages; how long each took).
+//! [`StageInfo`] is a stage as the plan reports it ([`crate::pipeline::explain`]).
 
 /// The stages a step can be assembled from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -1,24 +1,22 @@
-//! The world: all state of a run, and nothing that acts on it.
+//! The world: all state of a run, and the accessors others read it through.
 //!
 //! What acts on the world lives with its concern, as `impl World` blocks there:
 //! - [`crate::build`]: building a world from a scene ([`World::new`]) and seeding its particles;
 //! - [`crate::pipeline`]: the step ([`World::step`]), one ordered list of named, timed stages per
-//!   mode, and the report of that list ([`World::plan`]);
-//! - [`crate::metrics`]: the energies, mass and density error a run is judged by.
-//!
+//!   mode, and the report of that list ([`World::plan`]); the stages call the solvers' free
+//!   functions ([`crate::sph::integrate`], [`crate::sph::check`], [`crate::sph::terms`], …);
+//! - [`crate::metrics`]: the energies, mass, density error, class counts and gauge heights a run
+//!   is judged by;
 //! - [`crate::sets`] and [`crate::params`]: the narrow interface the animator's controller
 //!   ([`crate::control`]) changes it through: start or stop a force on a set, add a set, change
 //!   a declared parameter.
-//!
-//! Here are the state and the accessors others read it through.
 
 use glam::Vec3;
-use rayon::prelude::*;
 
 use crate::coupling::{Coupling, MacState};
 use crate::effects::timed_force::Forces;
-use crate::effects::{ArtificialViscosity, DensityDiffusion, Gravity, SurfaceTension, Xsph};
-use crate::gauge::{Gauge, GaugeFrame};
+use crate::effects::{Declared, Gravity};
+use crate::gauge::Gauge;
 use crate::kernel::Kernel;
 use crate::mac::{MacGrid, MacStepStats};
 use crate::observe::{Layers, LogLevel, LogLine};
@@ -26,7 +24,6 @@ use crate::particles::{Particles, PermuteScratch};
 use crate::scene::{Mode, Scene};
 use crate::sph::boundary::{Boundary, Walls};
 use crate::sph::grid::NeighbourGrid;
-use crate::sph::terms::PassTerms;
 use crate::sph::{self, SphScratch, Tait};
 use crate::stage::Stage;
 
@@ -49,39 +46,6 @@ pub struct SphParams {
     pub speed_limit: f32,
 }
 
-/// The effects a scene declared, as the step applies them (`None`: not declared, costs nothing).
-#[derive(Clone, Debug, Default)]
-pub struct Effects {
-    pub gravity: Option<Gravity>,
-    pub viscosity: Option<ArtificialViscosity>,
-    pub xsph: Option<Xsph>,
-    /// Surface tension's `γ` (`effects.surface_tension`).
-    pub surface_tension: Option<f32>,
-    pub diffusion: Option<DensityDiffusion>,
-    pub wall_friction: Option<ArtificialViscosity>,
-}
-
-impl Effects {
-    /// The declared pair effects as the neighbour pass takes them; surface tension reads
-    /// `normals`.
-    pub(crate) fn pass_terms<'a>(
-        &self,
-        normals: &'a [glam::Vec3A],
-        rho0: f32,
-        support: f32,
-    ) -> PassTerms<'a> {
-        PassTerms {
-            viscosity: self.viscosity,
-            xsph: self.xsph,
-            tension: self
-                .surface_tension
-                .map(|gamma| SurfaceTension::new(gamma, rho0, support, normals)),
-            diffusion: self.diffusion,
-            friction: self.wall_friction,
-        }
-    }
-}
-
 /// All state of a run.
 pub struct World {
     pub(crate) scene: Scene,
@@ -95,7 +59,7 @@ pub struct World {
     pub(crate) sets: Vec<String>,
     pub(crate) boundary: Boundary,
     pub(crate) gauges: Vec<Gauge>,
-    pub(crate) effects: Effects,
+    pub(crate) effects: Declared,
     /// Surface normals in grid order: allocated only with surface tension.
     pub(crate) normals: Vec<glam::Vec3A>,
     pub(crate) grid: NeighbourGrid,
@@ -175,14 +139,14 @@ impl World {
     pub fn gauges(&self) -> &[Gauge] {
         &self.gauges
     }
-    pub fn effects(&self) -> &Effects {
+    pub fn effects(&self) -> &Declared {
         &self.effects
     }
     pub fn gravity(&self) -> Option<&Gravity> {
         self.effects.gravity.as_ref()
     }
     /// Completed steps.
-    pub fn steps(&self) -> u64 {
+    pub fn step_count(&self) -> u64 {
         self.step
     }
     /// Simulated time, seconds.
@@ -202,7 +166,7 @@ impl World {
         self.scripted_work
     }
     /// Test hook: the next step takes this `dt`, seconds.
-    pub fn force_next_dt(&mut self, dt: f32) {
+    pub fn set_next_dt(&mut self, dt: f32) {
         self.force_next_dt = Some(dt);
     }
     /// Stages of the assembled step, in order.
@@ -236,41 +200,6 @@ impl World {
             .filter(|(k, _)| mask & (1u64 << k) != 0)
             .map(|(_, n)| n.clone())
             .collect()
-    }
-
-    /// Particles per class.
-    pub fn class_counts(&self) -> [usize; 4] {
-        self.particles
-            .class
-            .par_iter()
-            .with_min_len(4096)
-            .fold(
-                || [0usize; 4],
-                |mut c, k| {
-                    c[*k as usize] += 1;
-                    c
-                },
-            )
-            .reduce(
-                || [0; 4],
-                |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]],
-            )
-    }
-
-    /// Free-surface height at each gauge, metres.
-    pub fn gauge_heights(&self) -> Vec<f32> {
-        self.gauges.iter().map(|g| self.gauge_height(g)).collect()
-    }
-
-    /// Free-surface height at a gauge of this world (its own or another), metres.
-    pub fn gauge_height(&self, g: &Gauge) -> f32 {
-        let frame = GaugeFrame {
-            kernel: &self.kernel,
-            rho0: self.tait.rho0,
-            container: &self.walls.container,
-            spacing: self.params.spacing,
-        };
-        g.height(&self.particles, &frame)
     }
 
     /// Number of particles.

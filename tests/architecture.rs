@@ -25,12 +25,50 @@ fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
-/// The text of a source file without its comments (line comments and doc comments).
+/// The text of a source file without its comments (line, doc and block comments); string
+/// literals are kept, so a `//` inside one does not end the line's code.
 fn code(text: &str) -> String {
-    text.lines()
-        .map(|l| l.find("//").map_or(l, |i| &l[..i]))
-        .collect::<Vec<_>>()
-        .join("\n")
+    let mut out = String::with_capacity(text.len());
+    let (mut in_string, mut in_block) = (false, false);
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        if in_block {
+            if c == '*' && chars.peek() == Some(&'/') {
+                chars.next();
+                in_block = false;
+            }
+            continue;
+        }
+        if in_string {
+            out.push(c);
+            if c == '\\' {
+                out.extend(chars.next());
+            } else if c == '"' {
+                in_string = false;
+            }
+            continue;
+        }
+        match (c, chars.peek()) {
+            ('/', Some('/')) => {
+                for d in chars.by_ref() {
+                    if d == '\n' {
+                        out.push('\n');
+                        break;
+                    }
+                }
+            }
+            ('/', Some('*')) => {
+                chars.next();
+                in_block = true;
+            }
+            ('"', _) => {
+                in_string = true;
+                out.push(c);
+            }
+            _ => out.push(c),
+        }
+    }
+    out
 }
 
 /// `crate::name` references in `code`.
@@ -132,11 +170,15 @@ fn cycle_from(graph: &BTreeMap<String, BTreeSet<String>>, start: &str) -> Option
 #[test]
 fn no_module_imports_one_that_imports_it_back() {
     let graph = module_graph();
-    assert!(
-        graph.len() > 20,
-        "the source tree was not read: {:?}",
-        graph.keys()
-    );
+    for m in [
+        "world", "pipeline", "sph", "mac", "coupling", "control", "scene", "run",
+    ] {
+        assert!(
+            graph.contains_key(m),
+            "module `{m}` was not read from src/: {:?}",
+            graph.keys()
+        );
+    }
     let cycles: Vec<String> = graph
         .keys()
         .filter_map(|m| cycle_from(&graph, m))
@@ -162,11 +204,11 @@ fn the_reader_sees_a_circle_it_is_given() {
     );
     let paths = crate_paths(&code(
         "use crate::world::World; // crate::ignored\nlet x = crate::sph::f(); notcrate::y\n\
-         use crate::{mac::{A, B}, run};",
+         use crate::{mac::{A, B}, run}; /* crate::hidden */ let u = \"http://x\"; crate::scene::f();",
     ));
     assert_eq!(
         paths,
-        ["mac", "run", "sph", "world"]
+        ["mac", "run", "scene", "sph", "world"]
             .into_iter()
             .map(String::from)
             .collect::<BTreeSet<_>>()

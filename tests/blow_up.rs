@@ -48,7 +48,7 @@ fn about_to_blow_up() -> World {
     for _ in 0..20 {
         world.step().expect("healthy steps");
     }
-    world.force_next_dt(100.0);
+    world.set_next_dt(100.0);
     world
 }
 

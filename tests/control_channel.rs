@@ -146,7 +146,7 @@ fn tcp_command_equals_the_script_and_bad_input_changes_nothing() {
     );
     assert!(c.ask("resume").starts_with("ok"));
     let (w, _) = run.join().unwrap();
-    assert_eq!(w.steps(), STEPS);
+    assert_eq!(w.step_count(), STEPS);
     assert_eq!(w.sets(), expected.sets(), "refused selections made no set");
     assert!(
         positions(&w) == positions(&expected),
@@ -325,7 +325,6 @@ fn a_full_queue_answers_busy_and_changes_nothing() {
     assert!(busy.starts_with("error busy"), "{busy}");
     let mut w = common::world_from(&scene());
     let mut c = control::Controller::new(Some(inbox));
-    w.declare_live_forces();
     c.drain(&mut w);
     for h in waiting {
         assert!(h.join().unwrap().starts_with("ok paused"));
@@ -367,7 +366,6 @@ fn a_force_in_newtons_is_spread_over_the_set_mass() {
     let mut w = common::world_from(&scene());
     let (remote, inbox) = control::channel();
     let mut c = control::Controller::new(Some(inbox));
-    w.declare_live_forces();
     let k = w.sets().iter().position(|s| s == "left").unwrap();
     let mass = macsph::sets::stats(&w.particles(), k + 1)[k].mass;
     let asker = thread::spawn(move || remote.submit("force left newton 0 12 0", Source::Console));
@@ -389,7 +387,6 @@ fn a_parameter_change_keeps_the_forces_acting() {
     let mut w = common::world_from(&format!("{}\n{SCRIPT}", scene()));
     let (remote, inbox) = control::channel();
     let mut c = control::Controller::new(Some(inbox));
-    w.declare_live_forces();
     let asker = thread::spawn(move || remote.submit("set viscosity 0.05", Source::Console));
     while !asker.is_finished() {
         c.drain(&mut w);
@@ -419,5 +416,36 @@ fn quit_ends_the_run_before_the_next_step() {
     }
     assert!(c.ask("quit").starts_with("ok quitting at step 5"));
     let (w, m) = run.join().unwrap();
-    assert_eq!((w.steps(), m.rows.len()), (5, 5));
+    assert_eq!((w.step_count(), m.rows.len()), (5, 5));
+}
+
+#[test]
+fn a_live_command_comes_after_the_scripts_start_at_the_same_step() {
+    let mut w = common::world_from(&format!("{}\n{SCRIPT}", scene()));
+    let (remote, inbox) = control::channel();
+    let mut c = control::Controller::new(Some(inbox));
+    let asker = thread::spawn(move || remote.submit("stop left", Source::Console));
+    while !asker.is_finished() {
+        c.drain(&mut w);
+        thread::sleep(Duration::from_millis(5));
+    }
+    let reply = asker.join().unwrap();
+    assert!(
+        reply.starts_with("ok stopped the force on `left`"),
+        "the script's force had started before the live stop: {reply}"
+    );
+    assert!(w.forces().active().is_empty(), "{:?}", w.forces().active());
+    let log: Vec<String> = c.take_log().into_iter().map(|l| l.text).collect();
+    let events: Vec<String> = w.take_events().into_iter().map(|l| l.text).collect();
+    assert!(
+        events
+            .iter()
+            .any(|t| t.starts_with("[script] force on `left`")),
+        "{events:?}"
+    );
+    assert!(
+        log.iter()
+            .any(|t| t.contains("stopped the force on `left`")),
+        "{log:?}"
+    );
 }

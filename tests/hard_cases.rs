@@ -136,7 +136,11 @@ fn run_case(
             .unwrap_or_else(|e| panic!("{name}: {e} (after {} steps)", report.steps));
         step_seconds += t0.elapsed().as_secs_f64();
         report.steps += 1;
-        let context = format!("{name} step {} (t = {:.4} s)", world.steps(), world.time());
+        let context = format!(
+            "{name} step {} (t = {:.4} s)",
+            world.step_count(),
+            world.time()
+        );
 
         check_finite(&world, &context);
         common::assert_contained(&world, &context);

@@ -17,7 +17,7 @@ fn assert_markers_inside(world: &World, what: &str) {
         assert!(
             grid.is_open(x.as_dvec3()) && world.walls().is_fluid(*x),
             "{what}, step {}: marker {} at {:?} left the fluid cells",
-            world.steps(),
+            world.step_count(),
             p.id[i],
             x.to_array()
         );
@@ -49,9 +49,9 @@ fn cavity_scene_reaches_the_ghia_profile() {
     while world.time() < 40.0 {
         world.step().unwrap_or_else(|e| panic!("{e}"));
         let st = world.mac_stats().unwrap();
-        assert!(st.poisson_converged, "step {}: {st:?}", world.steps());
+        assert!(st.poisson_converged, "step {}: {st:?}", world.step_count());
         assert_markers_inside(&world, "cavity");
-        if world.steps().is_multiple_of(50) {
+        if world.step_count().is_multiple_of(50) {
             let u = world.mac_grid().unwrap().velocity(0);
             let dmax = u
                 .iter()
@@ -79,7 +79,7 @@ fn cavity_scene_reaches_the_ghia_profile() {
         "cavity through World: steady at t = {:.2} s after {} steps, worst centreline error {:.4} of \
          the lid speed, {:.1} s",
         world.time(),
-        world.steps(),
+        world.step_count(),
         worst / lid,
         t0.elapsed().as_secs_f64()
     );
@@ -118,7 +118,7 @@ fn mac_tank_scene_stays_at_rest() {
         assert!(
             umax < 1e-6 * vref,
             "step {}: |u|max = {umax:e} m/s ≥ 1e-6·sqrt(gH)",
-            world.steps()
+            world.step_count()
         );
         assert!(world.mac_stats().unwrap().poisson_converged);
     }

@@ -82,11 +82,11 @@ fn nodes_see_only_sph_treated_particles_while_the_band_follows_the_crater() {
         let band = &world.coupling().unwrap().band;
         deepest = deepest.max(band.deepest());
         columns = columns.max(band.dropped_columns());
-        if world.steps().is_multiple_of(5) || !band.changed.is_empty() {
+        if world.step_count().is_multiple_of(5) || !band.changed.is_empty() {
             if let Some(fault) = layout_fault(&world) {
                 panic!(
                     "step {} (t = {:.4} s): {fault}",
-                    world.steps(),
+                    world.step_count(),
                     world.time()
                 );
             }
@@ -180,7 +180,7 @@ fn a_following_band_repeats_bit_for_bit() {
     let band = |w: &World| w.coupling().unwrap().band.dropped();
     assert!(!band(&a).is_empty(), "the band has dropped by 0.26 s");
     assert_eq!(band(&a), band(&b));
-    assert_eq!(a.steps(), b.steps());
+    assert_eq!(a.step_count(), b.step_count());
     for i in 0..a.particles().len() {
         assert_eq!(a.particles().id[i], b.particles().id[i]);
         assert_eq!(
@@ -216,7 +216,7 @@ fn the_grid_step_beside_the_far_forces_changes_no_bit() {
     assert!(names(&a).contains(&"mac_step_beside_far_forces"));
     assert!(names(&b).contains(&"mac_momentum_poisson"));
     assert!(!a.coupling().unwrap().band.dropped().is_empty());
-    assert_eq!(a.steps(), b.steps());
+    assert_eq!(a.step_count(), b.step_count());
     let bits = |v: glam::Vec3| v.to_array().map(f32::to_bits);
     for i in 0..a.particles().len() {
         let (pa, pb) = (&a.particles(), &b.particles());

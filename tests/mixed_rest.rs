@@ -62,7 +62,7 @@ fn deep_tank_at_rest_is_continuous_across_the_interface() {
     }
     println!(
         "{} steps to t = {:.3} s in {:.1} s",
-        world.steps(),
+        world.step_count(),
         world.time(),
         t0.elapsed().as_secs_f64()
     );

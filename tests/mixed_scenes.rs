@@ -111,7 +111,7 @@ fn run(mut world: World, until: f64) -> Outcome {
                 jump <= bound,
                 "step {}: particle {id} went {:?} → {:?} and its speed changed by {jump} m/s \
                  (bound dt·g + neighbour spread = {bound} m/s)",
-                world.steps(),
+                world.step_count(),
                 snap.class[id],
                 p.class[i]
             );
@@ -167,7 +167,7 @@ fn run(mut world: World, until: f64) -> Outcome {
          bound; smallest energy margin {:.4} J of E0 = {e0:.3} J (+ {el0:.4} J elastic); with the \
          elastic energy counted at every step, {:.4} J",
         world.scene().name,
-        world.steps(),
+        world.step_count(),
         world.time(),
         t0.elapsed().as_secs_f64(),
         out.transitions,

@@ -56,7 +56,7 @@ fn a_blow_up_leaves_a_readable_recording_without_nan() {
     for _ in 0..40 {
         world.step().unwrap();
     }
-    world.force_next_dt(100.0);
+    world.set_next_dt(100.0);
     let mut obs = stream::open(&StreamArgs {
         save: Some(path.clone()),
         ..StreamArgs::default()

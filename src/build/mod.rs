@@ -11,7 +11,7 @@ use glam::Vec3;
 
 use crate::coupling::{self, Coupling, Layout, MacState};
 use crate::effects::timed_force::{Forces, Push, Scripted, Until};
-use crate::effects::{ArtificialViscosity, DensityDiffusion, Gravity, Xsph};
+use crate::effects::{ArtificialViscosity, Declared, DensityDiffusion, Gravity, Xsph};
 use crate::gauge::Gauge;
 use crate::geometry::Aabb;
 use crate::kernel::Kernel;
@@ -21,7 +21,7 @@ use crate::scene::{Mode, Scene, SceneSpec, ViscositySpec};
 use crate::sph::boundary::{Boundary, Walls};
 use crate::sph::grid::{CellLayout, NeighbourGrid};
 use crate::sph::{self, SphScratch, Tait};
-use crate::world::{Effects, SphParams, World};
+use crate::world::{SphParams, World};
 
 /// A world that cannot be built from a scene.
 #[derive(Debug)]
@@ -34,7 +34,7 @@ impl fmt::Display for BuildError {
 impl std::error::Error for BuildError {}
 
 /// The effects `spec` declares, with the constants they derive from the fluid and the kernel.
-fn effects(spec: &SceneSpec, kernel: Kernel, c0: f32) -> Effects {
+fn effects(spec: &SceneSpec, kernel: Kernel, c0: f32) -> Declared {
     let h = kernel.h;
     let rho0 = spec.fluid.rest_density;
     let gravity = spec.effects.gravity.map(|g| Gravity {
@@ -61,7 +61,7 @@ fn effects(spec: &SceneSpec, kernel: Kernel, c0: f32) -> Effects {
         .wall_friction
         .as_ref()
         .map(|f| ArtificialViscosity::new(f.alpha, c0, h));
-    Effects {
+    Declared {
         gravity,
         viscosity,
         xsph,

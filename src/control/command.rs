@@ -1,4 +1,4 @@
-//! The command language shared by the scene's script, the console and the TCP port: one command
+//! The command language of the console and the TCP port: one command
 //! per line, words separated by blanks. Parsing checks the syntax and the numbers only; what
 //! depends on the world (does the set exist, is the parameter declared) is checked by the
 //! simulation thread when it drains the command ([`super::Controller`]).
@@ -35,7 +35,7 @@ pub enum Command {
     Resume,
     /// Advance a paused run this many steps.
     Step(u64),
-    /// Change a named parameter ([`super::params::Param`]).
+    /// Change a named parameter ([`crate::params::Param`]).
     Set { param: String, value: f32 },
     /// A new set: the particles inside the region now.
     Select { name: String, region: Region },

@@ -1,6 +1,9 @@
-//! The animator's control channel: commands from the scene's script, a console on standard
-//! input and a line-protocol TCP port, all fed into one bounded channel that the simulation
-//! thread drains between steps ([`Controller::drain`]), never mid-step.
+//! The animator's control channel: commands from a console on standard input and a
+//! line-protocol TCP port, fed into one bounded channel that the run loop's [`Controller`]
+//! drains between steps ([`Controller::drain`]), never mid-step. The scene's `[[force]]` script
+//! is the world's own: the world starts its forces at the top of a step, and the controller has
+//! them brought up to date before it applies a live command, so a live command on a set comes
+//! after the script's start and replaces it.
 //!
 //! # Who checks what
 //! A source parses each line ([`Command::parse`]: syntax, finite numbers, static ranges) and
@@ -48,10 +51,10 @@ use crate::world::World;
 /// Commands that can wait in the channel; a source finding it full answers `error busy`.
 pub const QUEUE: usize = 64;
 
-/// Where a command came from.
+/// Where a live command came from (the scene's script is the world's: it starts its forces at
+/// the top of a step).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Source {
-    Script,
     Console,
     Remote(SocketAddr),
 }
@@ -59,7 +62,6 @@ pub enum Source {
 impl fmt::Display for Source {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Source::Script => f.write_str("script"),
             Source::Console => f.write_str("console"),
             Source::Remote(a) => write!(f, "tcp {a}"),
         }
@@ -217,7 +219,7 @@ impl Controller {
 
     fn note(&mut self, world: &World, level: LogLevel, text: String) {
         self.log.push(LogLine {
-            step: world.steps(),
+            step: world.step_count(),
             time: world.time(),
             level,
             text,
@@ -234,7 +236,7 @@ impl Controller {
                 self.set_paused(true);
                 Ok(format!(
                     "paused at step {}, t = {} s",
-                    world.steps(),
+                    world.step_count(),
                     world.time()
                 ))
             }
@@ -253,7 +255,7 @@ impl Controller {
                     return Err("not paused: `step` advances a paused run (`pause` first)".into());
                 }
                 self.step_credit += n;
-                Ok(format!("stepping {n} from step {}", world.steps()))
+                Ok(format!("stepping {n} from step {}", world.step_count()))
             }
             Command::Set { param, value } => {
                 let p = Param::from_name(param)?;
@@ -274,7 +276,7 @@ impl Controller {
                 self.quit = true;
                 Ok(format!(
                     "quitting at step {}, t = {} s",
-                    world.steps(),
+                    world.step_count(),
                     world.time()
                 ))
             }
@@ -310,7 +312,7 @@ impl Controller {
             .collect();
         format!(
             "step {}, t = {} s, {}; sets: {}; forces: {}; parameters: {}",
-            world.steps(),
+            world.step_count(),
             world.time(),
             if self.paused { "paused" } else { "running" },
             sets.join(", "),
@@ -347,8 +349,15 @@ impl Controller {
         }
     }
 
-    /// Apply every queued command, in the order they came, between two steps.
+    /// Between two steps: bring the world's forces up to date (end the expired ones, start the
+    /// scripted ones that are due), then apply every queued command in the order they came. A
+    /// live controller declares its forces to the world the first time, so the step has its
+    /// forces stage.
     pub fn drain(&mut self, world: &mut World) {
+        if self.is_live() && !world.forces().is_live() {
+            world.declare_live_forces();
+        }
+        world.update_forces();
         while let Some(next) = self.inbox.as_ref().map(|inbox| inbox.rx.try_recv()) {
             match next {
                 Ok(req) => self.handle(world, req),

@@ -98,3 +98,15 @@ impl PairTerm for NoPairTerm {
         Vec3A::ZERO
     }
 }
+
+/// The effects a scene declared, as the step applies them (`None`: not declared, costs nothing).
+#[derive(Clone, Debug, Default)]
+pub struct Declared {
+    pub gravity: Option<Gravity>,
+    pub viscosity: Option<ArtificialViscosity>,
+    pub xsph: Option<Xsph>,
+    /// Surface tension's `γ` (`effects.surface_tension`).
+    pub surface_tension: Option<f32>,
+    pub diffusion: Option<DensityDiffusion>,
+    pub wall_friction: Option<ArtificialViscosity>,
+}

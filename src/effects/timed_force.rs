@@ -82,7 +82,7 @@ pub struct Forces {
     /// One flag per MAC cell ([`apply_to_grid`]).
     grid_flags: Vec<bool>,
     /// A live control source may start forces at any step (the step keeps its forces stage).
-    pub live: bool,
+    live: bool,
 }
 
 impl Forces {
@@ -105,9 +105,19 @@ impl Forces {
         &self.active
     }
 
-    /// Whether a step may hold a force: a script, or a live source.
+    /// Whether a step may hold a force: a script still to start, or a live source.
     pub fn declared(&self) -> bool {
-        self.live || !self.script.is_empty() || !self.active.is_empty()
+        self.live || !self.script.is_empty()
+    }
+
+    /// Whether a live control source may start forces.
+    pub fn is_live(&self) -> bool {
+        self.live
+    }
+
+    /// A live control source may start forces from now on.
+    pub fn declare_live(&mut self) {
+        self.live = true;
     }
 
     /// The next scripted force due at time `t`, taken off the script.

@@ -1,14 +1,50 @@
 //! What a run is judged by, summed over the particles: kinetic, potential and elastic energy,
-//! total mass, density error and the fastest speed. Energies and mass are fixed-order sums
+//! total mass, density error, the fastest speed, particles per class and the gauges' heights. Energies and mass are fixed-order sums
 //! ([`fixed_sum`]), so they do not depend on the thread count and a budget compares like with
 //! like.
 
 use rayon::prelude::*;
 
+use crate::gauge::{Gauge, GaugeFrame};
 use crate::particles::{fixed_sum, ParticleClass};
 use crate::world::World;
 
 impl World {
+    /// Particles per class.
+    pub fn class_counts(&self) -> [usize; 4] {
+        self.particles
+            .class
+            .par_iter()
+            .with_min_len(4096)
+            .fold(
+                || [0usize; 4],
+                |mut c, k| {
+                    c[*k as usize] += 1;
+                    c
+                },
+            )
+            .reduce(
+                || [0; 4],
+                |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]],
+            )
+    }
+
+    /// Free-surface height at each gauge, metres.
+    pub fn gauge_heights(&self) -> Vec<f32> {
+        self.gauges.iter().map(|g| self.gauge_height(g)).collect()
+    }
+
+    /// Free-surface height at a gauge of this world (its own or another), metres.
+    pub fn gauge_height(&self, g: &Gauge) -> f32 {
+        let frame = GaugeFrame {
+            kernel: &self.kernel,
+            rho0: self.tait.rho0,
+            container: &self.walls.container,
+            spacing: self.params.spacing,
+        };
+        g.height(&self.particles, &frame)
+    }
+
     /// `(max |ρ/ρ0 − 1|, mean |ρ/ρ0 − 1|)` over SPH-treated particles.
     pub fn density_error(&self) -> (f64, f64) {
         let rho0 = self.tait.rho0 as f64;

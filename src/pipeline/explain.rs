@@ -307,7 +307,7 @@ fn forces_origin(w: &World) -> String {
         })
         .collect();
     let mut origin = "animator forces on particle sets".to_string();
-    if w.forces.live {
+    if w.forces.is_live() {
         origin += " (live control)";
     }
     if !script.is_empty() {

@@ -9,12 +9,12 @@ use crate::stage::Stage::{self, *};
 use crate::world::World;
 
 /// The stages of a MAC step, in order.
-pub fn stages(_: &World) -> Vec<Stage> {
+pub(crate) fn stages(_: &World) -> Vec<Stage> {
     vec![TimeStep, MacStep, Markers, Checks]
 }
 
 /// Run one stage of the MAC step.
-pub fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
+pub(crate) fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
     match stage {
         TimeStep => {
             w.dt = match w.force_next_dt.take() {

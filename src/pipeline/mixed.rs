@@ -11,15 +11,15 @@
 use crate::coupling::{self, from_grid};
 use crate::particles::ParticleClass;
 use crate::sph::check::BlowUp;
-use crate::sph::terms::Pass;
+use crate::sph::terms::{Pass, PassTerms};
 use crate::sph::{self, Neighbourhood, Share};
 use crate::stage::Stage::{self, *};
 use crate::world::World;
 
-use super::sph::{choose_dt, forces_pass, shared, wall_pressure};
+use super::sph::{choose_dt, forces_pass, shared, wall_pressure, Take};
 
 /// The stages of a mixed step, in order.
-pub fn stages(w: &World) -> Vec<Stage> {
+pub(crate) fn stages(w: &World) -> Vec<Stage> {
     let fx = &w.effects;
     let mut v = vec![Reorder];
     if w.coupling
@@ -68,7 +68,7 @@ pub fn stages(w: &World) -> Vec<Stage> {
 }
 
 /// Run one stage of the mixed step.
-pub fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
+pub(crate) fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
     let (Some(mac), Some(c)) = (w.mac.as_mut(), w.coupling.as_mut()) else {
         unreachable!("a mixed world has a grid and a coupling");
     };
@@ -108,7 +108,12 @@ pub fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
         SphForces => {
             // The nodes' stage gathered; the MIXB velocities have changed since.
             sph::regather_velocities(&w.grid, p, ParticleClass::MixB, &mut w.scratch);
-            forces_pass(w, w.grid_beside_forces);
+            let take = if w.grid_beside_forces {
+                Take::NearMixb
+            } else {
+                Take::All
+            };
+            forces_pass(w, take);
         }
         MixaBlend => from_grid::blend(c, p, dt),
         Markers => coupling::markers::advect(c, p, &mac.grid, dt, w.step),
@@ -128,9 +133,7 @@ fn grid_beside_far_forces(w: &mut World) {
     };
     w.near_mixb
         .near_class(&w.grid, &w.particles.class, ParticleClass::MixB);
-    let terms = w
-        .effects
-        .pass_terms(&w.normals, w.tait.rho0, w.kernel.support);
+    let terms = PassTerms::declared(&w.effects, &w.normals, w.tait.rho0, w.kernel.support);
     let hood = Neighbourhood {
         kernel: &w.kernel,
         grid: &w.grid,

@@ -33,17 +33,18 @@ impl World {
     }
 
     /// Whether the grid step runs beside the far share of the neighbour pass (mixed mode;
-    /// default on). Off, the step runs [`Stage::MacStep`] then the whole pass, so that each
-    /// is timed alone; the results are the same either way.
+    /// default on). Off, the step runs the grid step then the whole pass, so that each
+    /// is timed alone; the results are the same either way
+    /// ([`crate::stage::Stage::MacStep`]).
     pub fn set_grid_beside_forces(&mut self, on: bool) {
         self.grid_beside_forces = on;
         self.assemble();
     }
 
     /// A live control source is attached: forces may start at any step, so the step keeps its
-    /// forces stage even without a script.
+    /// forces stage even without a script (for the rest of the world's life).
     pub fn declare_live_forces(&mut self) {
-        self.forces.live = true;
+        self.forces.declare_live();
         self.assemble();
     }
 
@@ -78,8 +79,10 @@ impl World {
         Ok(())
     }
 
-    /// End the forces whose time is over, then start the scripted forces that are due.
-    fn update_forces(&mut self) {
+    /// End the forces whose time is over, then start the scripted forces that are due (at the
+    /// top of every step, and by the controller before it applies live commands). Calling it
+    /// again at the same time changes nothing.
+    pub fn update_forces(&mut self) {
         let t = self.time;
         for set in self.forces.end_expired(t) {
             self.note(LogLevel::Info, format!("force on `{set}` ended"));

@@ -8,13 +8,13 @@ use glam::Vec3;
 use crate::effects::timed_force;
 use crate::sph::check::{self, BlowUp, Limits};
 use crate::sph::integrate::{self, StepBounds};
-use crate::sph::terms::Pass;
+use crate::sph::terms::{Pass, PassTerms};
 use crate::sph::{self, Neighbourhood, Share, WallPressure};
 use crate::stage::Stage::{self, *};
 use crate::world::World;
 
 /// The stages of a pure SPH step, in order.
-pub fn stages(w: &World) -> Vec<Stage> {
+pub(crate) fn stages(w: &World) -> Vec<Stage> {
     let fx = &w.effects;
     let mut v = vec![Reorder, Neighbours];
     if w.params.shepard_every > 0 {
@@ -40,11 +40,11 @@ pub fn stages(w: &World) -> Vec<Stage> {
 }
 
 /// Run one stage of the SPH step.
-pub fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
+pub(crate) fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
     match stage {
         SphForces => {
             sph::gather(&w.grid, &w.particles, &mut w.scratch);
-            forces_pass(w, false);
+            forces_pass(w, Take::All);
         }
         TimeStep => w.dt = choose_dt(w),
         _ => shared(w, stage)?,
@@ -84,7 +84,7 @@ pub(super) fn shared(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
             let p = &mut w.particles;
             timed_force::apply(w.forces.active(), &mut p.a, &p.sets, &p.class);
         }
-        Integrate => integrate(w),
+        Integrate => kick_drift(w),
         Walls => {
             w.wall_corrections = integrate::guard_walls(&mut w.particles, &w.walls, w.dt);
         }
@@ -103,23 +103,27 @@ pub(super) fn wall_pressure(w: &World) -> WallPressure {
     }
 }
 
-/// The neighbour pass over the gathered particles (all, or in the mixed step, after the far
-/// share ran beside the grid, those near MIXB), then the scatter of its results.
-pub(super) fn forces_pass(w: &mut World, near_mixb_only: bool) {
+/// Which of the gathered particles a neighbour pass takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Take {
+    All,
+    /// Those a MIXB particle may reach (the mixed step, once the far share ran beside the grid).
+    NearMixb,
+}
+
+/// The neighbour pass over `take` of the gathered particles, then the scatter of its results.
+pub(super) fn forces_pass(w: &mut World, take: Take) {
     let walls = wall_pressure(w);
-    let terms = w
-        .effects
-        .pass_terms(&w.normals, w.tait.rho0, w.kernel.support);
+    let terms = PassTerms::declared(&w.effects, &w.normals, w.tait.rho0, w.kernel.support);
     let hood = Neighbourhood {
         kernel: &w.kernel,
         grid: &w.grid,
         boundary: &w.boundary,
         walls,
     };
-    let share = if near_mixb_only {
-        Share::Flagged(&w.near_mixb)
-    } else {
-        Share::All
+    let share = match take {
+        Take::All => Share::All,
+        Take::NearMixb => Share::Flagged(&w.near_mixb),
     };
     terms.run(Pass {
         hood,
@@ -158,7 +162,7 @@ pub(super) fn choose_dt(w: &mut World) -> f32 {
 }
 
 /// Leap-frog (eq. 8), and the work the forces on sets did in it.
-fn integrate(w: &mut World) {
+fn kick_drift(w: &mut World) {
     // A liquid that cannot pull (no tension) cannot be stretched below rest density either:
     // below ρ0 its pressure is zero anyway, and a splash particle that kept a lower density
     // would carry a pressure hole back into the bulk.

@@ -3,8 +3,8 @@
 //! nothing undeclared is in the loop ([`neighbour_pass`]).
 
 use crate::effects::{
-    ArtificialViscosity, DensityDiffusion, DensityTerm, NoDensityTerm, NoPairTerm, PairTerm,
-    SurfaceTension, Xsph,
+    ArtificialViscosity, Declared, DensityDiffusion, DensityTerm, NoDensityTerm, NoPairTerm,
+    PairTerm, SurfaceTension, Xsph,
 };
 use crate::sph::{neighbour_pass, Neighbourhood, Share, SphScratch, Terms};
 
@@ -23,6 +23,22 @@ pub struct Pass<'a> {
     pub hood: Neighbourhood<'a>,
     pub scratch: &'a mut SphScratch,
     pub share: Share<'a>,
+}
+
+impl<'a> PassTerms<'a> {
+    /// The declared pair effects as the neighbour pass takes them; surface tension reads
+    /// `normals`.
+    pub fn declared(fx: &Declared, normals: &'a [glam::Vec3A], rho0: f32, support: f32) -> Self {
+        PassTerms {
+            viscosity: fx.viscosity,
+            xsph: fx.xsph,
+            tension: fx
+                .surface_tension
+                .map(|gamma| SurfaceTension::new(gamma, rho0, support, normals)),
+            diffusion: fx.diffusion,
+            friction: fx.wall_friction,
+        }
+    }
 }
 
 impl PassTerms<'_> {
