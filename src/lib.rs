@@ -11,6 +11,7 @@ pub mod geometry;
 pub mod mac;
 pub mod metrics;
 pub mod observe;
+pub mod panel;
 pub mod particles;
 pub mod plan;
 pub mod run;

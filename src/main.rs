@@ -11,11 +11,15 @@ use macsph::control;
 use macsph::export::{self, ExportArgs, ExportObserver};
 use macsph::metrics::CsvObserver;
 use macsph::observe::Observer;
+use macsph::panel;
 use macsph::run::{self, Ending, RunOptions};
 use macsph::scene::{Mode, Scene};
 use macsph::stream::{self, StreamArgs};
 use macsph::study::reference::References;
 use macsph::world::World;
+
+/// Where `--panel` listens when given no address.
+const DEFAULT_PANEL_ADDR: &str = "127.0.0.1:9880";
 
 /// macsph: the MAC–SPH mixed fluid model, with a Rerun visual debugger.
 #[derive(Parser)]
@@ -106,7 +110,17 @@ struct RunArgs {
     /// Listen for animator commands on a TCP port: `PORT` (on 127.0.0.1) or `HOST:PORT`.
     #[arg(long, value_name = "ADDR")]
     control: Option<String>,
-    /// Start paused, waiting for `resume` or `step` (needs --console or --control).
+    /// Serve the animator's web page: `--panel` (127.0.0.1:9880), `--panel=PORT` (on
+    /// 127.0.0.1) or `--panel=HOST:PORT` (another interface, with a warning). See docs/panel.md.
+    #[arg(
+        long,
+        value_name = "ADDR",
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = DEFAULT_PANEL_ADDR
+    )]
+    panel: Option<String>,
+    /// Start paused, waiting for `resume` or `step` (needs --console, --control or --panel).
     #[arg(long)]
     paused: bool,
     #[command(flatten)]
@@ -239,13 +253,49 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
             args.scene.display()
         );
     }
-    // Live control: the console and the TCP port feed one channel the run drains each step.
-    if args.paused && !args.console && args.control.is_none() {
-        anyhow::bail!("--paused needs --console or --control: nothing could resume the run");
+    // Live control: the console, the TCP port and the panel feed one channel the run drains
+    // each step.
+    if args.paused && !args.console && args.control.is_none() && args.panel.is_none() {
+        anyhow::bail!(
+            "--paused needs --console, --control or --panel: nothing could resume the run"
+        );
     }
     let mut _server = None;
-    if args.console || args.control.is_some() {
+    let mut _panel = None;
+    if args.console || args.control.is_some() || args.panel.is_some() {
         let (remote, inbox) = control::channel();
+        if let Some(addr) = &args.panel {
+            let addr = control::tcp::parse_addr(addr).map_err(|e| {
+                anyhow::anyhow!("--panel: {}", e.replace("control address", "address"))
+            })?;
+            let viewer = if args.stream.serve_web {
+                let grpc = stream::parse_serve_addr(
+                    args.stream
+                        .serve
+                        .as_deref()
+                        .unwrap_or(stream::DEFAULT_SERVE_ADDR),
+                )?;
+                Some(panel::http::Viewer {
+                    web_port: args.stream.web_port,
+                    grpc_port: grpc.port(),
+                })
+            } else {
+                None
+            };
+            let hub = panel::Hub::new();
+            let server = panel::http::PanelServer::bind(addr, remote.clone(), hub.clone(), viewer)
+                .map_err(|e| anyhow::anyhow!("--panel: cannot listen on {addr}: {e}"))?;
+            let bound = server.local_addr();
+            if !bound.ip().is_loopback() {
+                eprintln!(
+                    "warning: the panel listens on {bound}, beyond this machine: anyone who can \
+                     reach it can direct the run"
+                );
+            }
+            eprintln!("panel: http://{bound}/");
+            outputs.push(Box::new(panel::PanelObserver::new(hub)));
+            _panel = Some(server);
+        }
         if let Some(addr) = &args.control {
             let addr = control::tcp::parse_addr(addr).map_err(anyhow::Error::msg)?;
             let server = control::tcp::ControlServer::bind(addr, remote.clone())

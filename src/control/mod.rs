@@ -58,6 +58,8 @@ pub enum Source {
     Script,
     Console,
     Remote(SocketAddr),
+    /// The web panel ([`crate::panel`]), with the address of the page's browser.
+    Panel(SocketAddr),
 }
 
 impl fmt::Display for Source {
@@ -66,6 +68,7 @@ impl fmt::Display for Source {
             Source::Script => f.write_str("script"),
             Source::Console => f.write_str("console"),
             Source::Remote(a) => write!(f, "tcp {a}"),
+            Source::Panel(a) => write!(f, "panel {a}"),
         }
     }
 }

@@ -48,7 +48,7 @@ impl Param {
     }
 
     /// Valid values: `(low, low_included, high)`, `high` included.
-    fn range(self) -> (f32, bool, f32) {
+    pub fn range(self) -> (f32, bool, f32) {
         match self {
             Param::Viscosity | Param::WallFriction => (0.0, true, 1.0),
             Param::Cfl => (0.0, false, 1.0),
