@@ -44,6 +44,8 @@ pub const BURST: f64 = 20.0;
 pub const MAX_CONNECTIONS: usize = 32;
 /// The longest request head (request line and headers), bytes.
 pub const MAX_HEAD: usize = 16 * 1024;
+/// How much of an oversized body is read before it is refused, bytes.
+const DRAIN: usize = 64 * 1024;
 /// How often the state is asked for while a page is open.
 pub const STATUS_PERIOD: Duration = Duration::from_millis(250);
 
@@ -409,6 +411,9 @@ async fn command(req: Request<Incoming>, peer: SocketAddr, shared: &Shared) -> R
         )
     };
     if declared.is_some_and(|n| n > MAX_LINE as u64) {
+        // Read (and drop) some of it first: closing on unread bytes would reset the
+        // connection, and the client might lose the answer.
+        let _ = Limited::new(req.into_body(), DRAIN).collect().await;
         return too_long();
     }
     let body = match Limited::new(req.into_body(), MAX_LINE).collect().await {
