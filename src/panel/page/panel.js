@@ -164,7 +164,8 @@ function showParams(params) {
     $("params").replaceChildren(...params.map((p) => {
       const def = info.params.find((d) => d.name === p.name);
       if (p.value === null || !def) {
-        return el("label", { class: "off" }, p.name, "not declared by the scene", "");
+        return el("label", { class: "off" }, el("span", {}, p.name),
+          el("span", {}, "not declared by the scene"), el("span", {}));
       }
       const step = (def.hi - def.lo) / 1000;
       const lo = def.lo_included ? def.lo : def.lo + step;
