@@ -1,9 +1,11 @@
 //! The panel's page in a real headless Chromium, driven through chromedriver's WebDriver HTTP
 //! API (plain HTTP/1.1 and JSON, so the test needs no crate beyond std): load the page against
 //! a running `cubes_coarse` scene without its force script, push `cube_a` up with the page's
-//! own controls (fields and the Push button), resume with its Resume button, and check from
-//! the run's metrics that the cube rose. A screenshot of the page goes to
-//! `recordings/panel.png` (for the README).
+//! own controls (fields and the Push button), select a new set with its form and see a
+//! refused selection's error on the page, resume with its Resume button, and check from the
+//! run's metrics that the cube rose. A screenshot of the page goes to
+//! `recordings/panel_browser.png` (not tracked; the README's `recordings/panel.png` is the same
+//! page beside `--serve-web`'s viewer).
 //!
 //! Chromium and chromedriver come from Debian (`apt-get install chromium chromium-driver`;
 //! `.ci/run` installs them). Without them the test fails and says so; set
@@ -354,6 +356,37 @@ fn the_page_pushes_a_cube_in_a_real_browser() {
          ? 'yes' : 'no'",
         300,
     );
+    // A selection typed into the page's form, then one the run refuses: the page shows its
+    // error, in red.
+    for (field, v) in [("x0", "0.4"), ("y0", "0.12"), ("z0", "0.02")]
+        .into_iter()
+        .chain([("x1", "0.52"), ("y1", "0.24"), ("z1", "0.14")])
+    {
+        d.type_into(&format!("#sel-{field}"), v);
+    }
+    d.type_into("#sel-name", "picked");
+    d.click("#select");
+    d.wait_for(
+        "the new set's row",
+        "return document.getElementById('set-picked') ? 'yes' : 'no'",
+        300,
+    );
+    d.type_into("#sel-name", "cube_a");
+    d.click("#select");
+    d.wait_for(
+        "the refusal",
+        "return window.macsphPanel.replies.length >= 3 ? 'yes' : 'no'",
+        300,
+    );
+    let picked = d.eval("return window.macsphPanel.replies[1].reply");
+    assert!(picked.starts_with("ok set `picked`: "), "{picked}");
+    let refused = d.eval(
+        "const li = document.querySelector('#log li.error'); return li ? li.textContent : ''",
+    );
+    assert!(
+        refused.contains("error a set named `cube_a` exists already"),
+        "the page shows the refusal in red: `{refused}`"
+    );
     d.click("#resume");
     d.wait_for(
         "the cube rising",
@@ -364,7 +397,7 @@ fn the_page_pushes_a_cube_in_a_real_browser() {
     let shot = d.call("GET", "/screenshot", None);
     let png = decode_base64(&string_after(&shot, "value").expect("a screenshot"));
     assert!(png.starts_with(b"\x89PNG"), "the screenshot is not a PNG");
-    let out = common::repo("recordings/panel.png");
+    let out = common::repo("recordings/panel_browser.png");
     std::fs::write(&out, &png).unwrap();
     let replies =
         d.eval("return window.macsphPanel.replies.map(r => r.line + ' -> ' + r.reply).join('\\n')");
