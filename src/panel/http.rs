@@ -9,13 +9,17 @@
 //! | `POST /command` | one command line as the body; the reply line as the answer: 200 for `ok …`, 422 for `error …` |
 //!
 //! # Limits
-//! Every refusal is a 4xx with the reason as its text and changes nothing: a body over
-//! [`MAX_LINE`] bytes (413), headers over [`MAX_HEAD`] bytes (431, from hyper), more than one
-//! line or no command (400), a `POST` without the `X-Macsph-Panel` header that a page of another
-//! site cannot send without the browser asking first (403), a `Host` that is not this machine's
-//! loopback name while bound to loopback (403, against DNS rebinding), more than [`RATE`]
-//! commands a second on average (429), more than [`super::MAX_PAGES`] pages (429) or more than
-//! [`MAX_CONNECTIONS`] connections at once (closed at once).
+//! Every refusal is a 4xx with the reason as its text and changes nothing:
+//! - a body over [`MAX_LINE`] bytes (413), headers over [`MAX_HEAD`] bytes (431, from hyper);
+//! - more than one line, or no command (400);
+//! - a head or a body slower than [`READ_TIMEOUT`] (closed, or 408);
+//! - a `POST` without the `X-Macsph-Panel` header, which a page of another site cannot add
+//!   without the browser asking first (403);
+//! - a `Host` that does not name loopback while bound to loopback (403, against DNS
+//!   rebinding);
+//! - more than [`RATE`] commands a second on average, from all pages together (429);
+//! - more than [`super::MAX_PAGES`] pages (429), more than [`MAX_CONNECTIONS`] connections at
+//!   once (closed at once).
 
 use std::convert::Infallible;
 use std::net::SocketAddr;
@@ -44,6 +48,8 @@ pub const BURST: f64 = 20.0;
 pub const MAX_CONNECTIONS: usize = 32;
 /// The longest request head (request line and headers), bytes.
 pub const MAX_HEAD: usize = 16 * 1024;
+/// How long a request's head, or a command's body, may take to arrive.
+pub const READ_TIMEOUT: Duration = Duration::from_secs(10);
 /// How much of an oversized body is read before it is refused, bytes.
 const DRAIN: usize = 64 * 1024;
 /// How often the state is asked for while a page is open.
@@ -191,6 +197,7 @@ fn poll_status(
 ) {
     let mut last: Option<(Instant, u64)> = None;
     let mut steps_per_s = 0.0;
+    let mut last_error = String::new();
     while !shutdown.load(Ordering::SeqCst) {
         if hub.pages() == 0 || remote.ended() {
             last = None;
@@ -213,13 +220,18 @@ fn poll_status(
                 hub.publish("status", s.to_json(steps_per_s));
             }
             Err(_) if remote.ended() => {}
-            Err(e) => hub.publish(
-                "log",
-                format!(
-                    "{{\"step\":null,\"time\":null,\"level\":\"error\",\"text\":{}}}",
-                    super::quote(&format!("panel: {e}"))
-                ),
-            ),
+            // Said once, not four times a second.
+            Err(e) if e == last_error => {}
+            Err(e) => {
+                hub.publish(
+                    "log",
+                    format!(
+                        "{{\"step\":null,\"time\":null,\"level\":\"error\",\"text\":{}}}",
+                        super::quote(&format!("panel: {e}"))
+                    ),
+                );
+                last_error = e;
+            }
         }
         let _ = kicked.recv_timeout(STATUS_PERIOD);
     }
@@ -256,6 +268,8 @@ async fn accept(
                 }
             });
             let _ = hyper::server::conn::http1::Builder::new()
+                .timer(hyper_util::rt::TokioTimer::new())
+                .header_read_timeout(READ_TIMEOUT)
                 .max_buf_size(MAX_HEAD)
                 .serve_connection(hyper_util::rt::TokioIo::new(stream), service)
                 .await;
@@ -413,18 +427,29 @@ async fn command(req: Request<Incoming>, peer: SocketAddr, shared: &Shared) -> R
     if declared.is_some_and(|n| n > MAX_LINE as u64) {
         // Read (and drop) some of it first: closing on unread bytes would reset the
         // connection, and the client might lose the answer.
-        let _ = Limited::new(req.into_body(), DRAIN).collect().await;
+        let drain = Limited::new(req.into_body(), DRAIN).collect();
+        let _ = tokio::time::timeout(READ_TIMEOUT, drain).await;
         return too_long();
     }
-    let body = match Limited::new(req.into_body(), MAX_LINE).collect().await {
-        Ok(b) => b.to_bytes(),
-        Err(e)
+    let body = Limited::new(req.into_body(), MAX_LINE).collect();
+    let body = match tokio::time::timeout(READ_TIMEOUT, body).await {
+        Err(_) => {
+            return text(
+                StatusCode::REQUEST_TIMEOUT,
+                format!(
+                    "error the command did not arrive within {} s: nothing was changed",
+                    READ_TIMEOUT.as_secs()
+                ),
+            )
+        }
+        Ok(Ok(b)) => b.to_bytes(),
+        Ok(Err(e))
             if e.downcast_ref::<http_body_util::LengthLimitError>()
                 .is_some() =>
         {
             return too_long()
         }
-        Err(e) => {
+        Ok(Err(e)) => {
             return text(
                 StatusCode::BAD_REQUEST,
                 format!("error the request body could not be read: {e}"),
