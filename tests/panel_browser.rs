@@ -1,7 +1,8 @@
 //! The panel's page in a real headless Chromium, driven through chromedriver's WebDriver HTTP
 //! API (plain HTTP/1.1 and JSON, so the test needs no crate beyond std): load the page against
 //! a running `cubes_coarse` scene without its force script, push `cube_a` up with the page's
-//! own controls (fields and the Push button), select a new set with its form and see a
+//! own controls (fields and the Push button), hold `cube_b`'s Hold button (push, then stop),
+//! select a new set with its form and see a
 //! refused selection's error on the page, resume with its Resume button, and check from the
 //! run's metrics that the cube rose. A screenshot of the page goes to
 //! `recordings/panel_browser.png` (not tracked; the README's `recordings/panel.png` is the same
@@ -356,6 +357,29 @@ fn the_page_pushes_a_cube_in_a_real_browser() {
          ? 'yes' : 'no'",
         300,
     );
+    // Hold to push: pressed, held, released; the page pushes, then stops.
+    let hold = d.find("#set-cube_b .hold");
+    let actions = format!(
+        "{{\"actions\":[{{\"type\":\"pointer\",\"id\":\"mouse\",\"parameters\":\
+         {{\"pointerType\":\"mouse\"}},\"actions\":[{{\"type\":\"pointerMove\",\
+         \"origin\":{{\"{ELEMENT}\":\"{hold}\"}},\"x\":0,\"y\":0}},{{\"type\":\
+         \"pointerDown\",\"button\":0}},{{\"type\":\"pause\",\"duration\":300}},\
+         {{\"type\":\"pointerUp\",\"button\":0}}]}}]}}"
+    );
+    d.call("POST", "/actions", Some(&actions));
+    d.wait_for(
+        "the push and the stop of a hold",
+        "return window.macsphPanel.replies.length >= 3 ? 'yes' : 'no'",
+        300,
+    );
+    let held =
+        d.eval("return window.macsphPanel.replies.slice(1, 3).map(r => r.reply).join('\\n')");
+    assert!(
+        held.starts_with("ok force on `cube_b`: [0.0, 15.0, 0.0] m/s² until stopped\n")
+            && held.ends_with("ok stopped the force on `cube_b`"),
+        "{held}"
+    );
+
     // A selection typed into the page's form, then one the run refuses: the page shows its
     // error, in red.
     for (field, v) in [("x0", "0.4"), ("y0", "0.12"), ("z0", "0.02")]
@@ -375,10 +399,10 @@ fn the_page_pushes_a_cube_in_a_real_browser() {
     d.click("#select");
     d.wait_for(
         "the refusal",
-        "return window.macsphPanel.replies.length >= 3 ? 'yes' : 'no'",
+        "return window.macsphPanel.replies.length >= 5 ? 'yes' : 'no'",
         300,
     );
-    let picked = d.eval("return window.macsphPanel.replies[1].reply");
+    let picked = d.eval("return window.macsphPanel.replies[3].reply");
     assert!(picked.starts_with("ok set `picked`: "), "{picked}");
     let refused = d.eval(
         "const li = document.querySelector('#log li.error'); return li ? li.textContent : ''",

@@ -87,20 +87,22 @@ function setRow(name) {
   const unit = el("select", { class: "unit" }, el("option", { value: "accel" }, "m/s²"),
     el("option", { value: "newton" }, "N"));
   const row = el("tr", { id: "set-" + name, "data-set": name });
-  let holding = false;
+  // The push sent on press; the stop on release waits for its answer, so the two arrive in
+  // order.
+  let holding = null;
   const release = () => {
     if (!holding) return;
-    holding = false;
+    const pushed = holding;
+    holding = null;
     hold.classList.remove("held");
-    send(`stop ${name}`);
+    pushed.then((r) => { if (r.ok) send(`stop ${name}`); });
   };
   const hold = el("button", {
     class: "hold",
     onpointerdown: (e) => {
       e.preventDefault();
-      holding = true;
       hold.classList.add("held");
-      tryForce(name, row, true);
+      holding = tryForce(name, row, true);
     },
     onpointerup: release,
     onpointerleave: release,
