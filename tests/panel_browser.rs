@@ -2,7 +2,7 @@
 //! API (plain HTTP/1.1 and JSON, so the test needs no crate beyond std): load the page against
 //! a running `cubes_coarse` scene without its force script, push `cube_a` up with the page's
 //! own controls (fields and the Push button), hold `cube_b`'s Hold button (push, then stop),
-//! select a new set with its form and see a
+//! select a new set with its form and another by dragging a box on its side view, and see a
 //! refused selection's error on the page, resume with its Resume button, and check from the
 //! run's metrics that the cube rose. A screenshot of the page goes to
 //! `recordings/panel_browser.png` (not tracked; the README's `recordings/panel.png` is the same
@@ -395,15 +395,50 @@ fn the_page_pushes_a_cube_in_a_real_browser() {
         "return document.getElementById('set-picked') ? 'yes' : 'no'",
         300,
     );
+    // A box dragged on the side view (x, y): 200 px a metre there (1 m of height in 200 px),
+    // the container's corner 10 px in; the drag from (0.1, 0.05) m to (0.3, 0.2) m, as offsets
+    // from the canvas's centre (180, 110); z keeps its typed extent.
+    let side = d.find("#side");
+    let drag = format!(
+        "{{\"actions\":[{{\"type\":\"pointer\",\"id\":\"mouse\",\"parameters\":\
+         {{\"pointerType\":\"mouse\"}},\"actions\":[{{\"type\":\"pointerMove\",\
+         \"origin\":{{\"{ELEMENT}\":\"{side}\"}},\"x\":-150,\"y\":90}},{{\"type\":\
+         \"pointerDown\",\"button\":0}},{{\"type\":\"pointerMove\",\"origin\":{{\
+         \"{ELEMENT}\":\"{side}\"}},\"x\":-110,\"y\":60,\"duration\":100}},\
+         {{\"type\":\"pointerUp\",\"button\":0}}]}}]}}"
+    );
+    d.call("POST", "/actions", Some(&drag));
+    let corners: Vec<f64> = ["x0", "y0", "z0", "x1", "y1", "z1"]
+        .iter()
+        .map(|f| {
+            d.eval(&format!("return document.getElementById('sel-{f}').value"))
+                .parse()
+                .unwrap_or(f64::NAN)
+        })
+        .collect();
+    let want = [0.1, 0.05, 0.02, 0.3, 0.2, 0.14];
+    assert!(
+        corners.iter().zip(want).all(|(c, w)| (c - w).abs() < 0.011),
+        "the dragged box {corners:?}, not about {want:?}"
+    );
+    d.type_into("#sel-name", "dragged");
+    d.click("#select");
+    d.wait_for(
+        "the dragged set's reply",
+        "return window.macsphPanel.replies.length >= 5 ? 'yes' : 'no'",
+        300,
+    );
     d.type_into("#sel-name", "cube_a");
     d.click("#select");
     d.wait_for(
         "the refusal",
-        "return window.macsphPanel.replies.length >= 5 ? 'yes' : 'no'",
+        "return window.macsphPanel.replies.length >= 6 ? 'yes' : 'no'",
         300,
     );
     let picked = d.eval("return window.macsphPanel.replies[3].reply");
     assert!(picked.starts_with("ok set `picked`: "), "{picked}");
+    let dragged = d.eval("return window.macsphPanel.replies[4].reply");
+    assert!(dragged.starts_with("ok set `dragged`: "), "{dragged}");
     let refused = d.eval(
         "const li = document.querySelector('#log li.error'); return li ? li.textContent : ''",
     );
