@@ -22,7 +22,7 @@ use macsph::control;
 use macsph::observe::Observer;
 use macsph::panel::http::PanelServer;
 use macsph::panel::{Hub, PanelObserver};
-use macsph::run::{run, RunOptions};
+use macsph::run::{run, run_controlled, RunOptions};
 use macsph::scene::Scene;
 use macsph::world::World;
 
@@ -88,9 +88,11 @@ fn round(world: &mut World, kind: Kind, steps: u64) -> (f64, usize) {
         ..RunOptions::default()
     };
     let (remote, inbox) = control::channel();
-    if kind != Kind::Bare {
-        world.attach_control(inbox);
-    }
+    let controller = if kind == Kind::Bare {
+        control::Controller::default()
+    } else {
+        control::Controller::new(Some(inbox))
+    };
     let hub = Hub::new();
     let server = matches!(kind, Kind::PanelNoPage | Kind::PanelOnePage).then(|| {
         PanelServer::bind(
@@ -111,7 +113,7 @@ fn round(world: &mut World, kind: Kind, steps: u64) -> (f64, usize) {
         observers.push(&mut observer);
     }
     let t = Instant::now();
-    run(world, &mut observers, &opts).unwrap();
+    run_controlled(world, controller, &mut observers, &opts).unwrap();
     let ms = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
     let read = page.map_or(0, Page::close);
     drop(server);

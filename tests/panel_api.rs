@@ -17,7 +17,7 @@ use macsph::control::{self, Source};
 use macsph::observe::{LogLevel, Observer};
 use macsph::panel::http::{PanelServer, BURST};
 use macsph::panel::{Hub, PanelObserver, MAX_PAGES};
-use macsph::run::{run, RunOptions};
+use macsph::run::{run_controlled, RunOptions};
 use macsph::world::World;
 
 const SCENE: &str = r#"
@@ -64,11 +64,11 @@ const REFUSED: [&str; 8] = [
 
 fn positions(w: &World) -> Vec<[u32; 3]> {
     let mut v: Vec<(u32, Vec3)> = w
-        .particles
+        .particles()
         .id
         .iter()
         .copied()
-        .zip(w.particles.x.iter().copied())
+        .zip(w.particles().x.iter().copied())
         .collect();
     v.sort_by_key(|p| p.0);
     v.iter()
@@ -105,8 +105,8 @@ fn live() -> Live {
         None,
     )
     .unwrap();
-    w.attach_control(inbox);
-    w.control.set_paused(true);
+    let mut c = control::Controller::new(Some(inbox));
+    c.set_paused(true);
     let logs = Logs::default();
     let (mut l, mut p) = (logs.clone(), PanelObserver::new(hub.clone()));
     let run = thread::spawn(move || {
@@ -114,7 +114,7 @@ fn live() -> Live {
             steps: Some(STEPS),
             ..RunOptions::default()
         };
-        run(&mut w, &mut [&mut l, &mut p], &opts).expect("live run");
+        run_controlled(&mut w, c, &mut [&mut l, &mut p], &opts).expect("live run");
         w
     });
     Live {
@@ -223,8 +223,8 @@ fn a_panel_force_equals_the_console_command_bit_for_bit() {
     );
     assert_eq!(post(addr, b"resume").0, 200);
     let (w, logs) = panel.finish();
-    assert_eq!(w.step, STEPS);
-    assert_eq!(w.sets, expected.sets, "refused selections made no set");
+    assert_eq!(w.steps(), STEPS);
+    assert_eq!(w.sets(), expected.sets(), "refused selections made no set");
     assert!(
         positions(&w) == positions(&expected),
         "the panel's command must push exactly as the console's does"
@@ -382,7 +382,7 @@ fn pages_see_the_run_and_too_many_pages_or_commands_are_refused() {
     drop(pages);
     drop(again);
     let (w, _) = panel.finish();
-    assert_eq!(w.step, STEPS);
+    assert_eq!(w.steps(), STEPS);
 }
 
 #[test]

@@ -1,18 +1,24 @@
 //! Weakly compressible SPH as in the paper: kernel (eq. 7), Tait equation (eq. 6), density
 //! by the continuity equation, the symmetric pressure force, leap-frog (eq. 8).
+//!
+//! Why one file of some 720 lines (and its unit tests): the gather, the fused neighbour pass and
+//! the scatter share one private layout of the gathered particles, and split apart each would
+//! expose it. The kernels, pair terms, integration and checks have files of their own.
 
 pub mod boundary;
+pub mod check;
 pub mod grid;
-pub mod kernel;
+pub mod integrate;
+pub mod terms;
 
 use glam::{Mat3A, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use crate::effects::{DensityTerm, Pair, PairTerm};
+use crate::kernel::Kernel;
 use crate::particles::{DisjointWrites, ParticleClass, Particles};
 use boundary::Boundary;
 use grid::NeighbourGrid;
-use kernel::Kernel;
 
 /// The Tait equation of state (eq. 6): `p = P0·((ρ/ρ0)^7 − 1)`.
 #[derive(Clone, Copy, Debug)]
