@@ -211,8 +211,10 @@ function frame(view, canvas) {
 
 function region() {
   const ids = isSphere() ? ["cx", "cy", "cz", "r"] : ["x0", "y0", "z0", "x1", "y1", "z1"];
-  const v = ids.map((k) => Number($("sel-" + k).value));
-  return v.every((x) => $("sel-" + ids[0]).value !== "" && Number.isFinite(x)) ? v : null;
+  const raw = ids.map((k) => $("sel-" + k).value.trim());
+  if (raw.some((t) => t === "")) return null;
+  const v = raw.map(Number);
+  return v.every(Number.isFinite) ? v : null;
 }
 
 function isSphere() {
