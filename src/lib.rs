@@ -14,6 +14,7 @@ pub mod kernel;
 pub mod mac;
 pub mod metrics;
 pub mod observe;
+pub mod panel;
 pub mod params;
 pub mod particles;
 pub mod pipeline;

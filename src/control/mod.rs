@@ -57,6 +57,8 @@ pub const QUEUE: usize = 64;
 pub enum Source {
     Console,
     Remote(SocketAddr),
+    /// The web panel ([`crate::panel`]), with the address of the page's browser.
+    Panel(SocketAddr),
 }
 
 impl fmt::Display for Source {
@@ -64,6 +66,7 @@ impl fmt::Display for Source {
         match self {
             Source::Console => f.write_str("console"),
             Source::Remote(a) => write!(f, "tcp {a}"),
+            Source::Panel(a) => write!(f, "panel {a}"),
         }
     }
 }
