@@ -223,7 +223,7 @@ fn a_panel_force_equals_the_console_command_bit_for_bit() {
     );
     assert_eq!(post(addr, b"resume").0, 200);
     let (w, logs) = panel.finish();
-    assert_eq!(w.steps(), STEPS);
+    assert_eq!(w.step_count(), STEPS);
     assert_eq!(w.sets(), expected.sets(), "refused selections made no set");
     assert!(
         positions(&w) == positions(&expected),
@@ -382,7 +382,7 @@ fn pages_see_the_run_and_too_many_pages_or_commands_are_refused() {
     drop(pages);
     drop(again);
     let (w, _) = panel.finish();
-    assert_eq!(w.steps(), STEPS);
+    assert_eq!(w.step_count(), STEPS);
 }
 
 #[test]
