@@ -16,6 +16,11 @@
 //! fresh world each round, its construction excluded. The step sizes differ (macsph's CFL step
 //! is 0.15 ms): the block is at rest, so the cost of a step does not depend on it.
 //!
+//! Each round's line ends with the machine's load average: the peer's OpenMP threads spin while
+//! they wait, so on a busy machine it loses far more than macsph does (a round with the load at
+//! 4–5 on the 2 cores measured it 2–5 times slower than on the idle machine). Compare rounds run
+//! with the machine otherwise idle.
+//!
 //! When the peer is not installed, the bench says so and runs macsph alone.
 //!
 //! `cargo bench --bench peer_splishsplash [-- ROUNDS STEPS]` (default 4 rounds of 200 steps).
@@ -203,6 +208,15 @@ fn run_peer(peer: &Peer, scene: &Path, dir: &Path, steps: usize) -> Result<(usiz
     Ok((n as usize, ms))
 }
 
+/// The machine's one-minute load average (`/proc/loadavg`; NaN where it is missing): the peer's
+/// OpenMP threads spin while they wait, so a busy machine slows it more than macsph.
+fn load() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
 /// One run of macsph from a fresh world: (particles, wall particles, ms a step).
 fn run_macsph(scene: &Scene, steps: usize) -> (usize, usize, f64) {
     let mut world = World::new(scene.clone()).unwrap_or_else(|e| panic!("{e}"));
@@ -274,7 +288,7 @@ fn main() {
                 Err(e) => print!("  | SPlisHSPlasH: {e}"),
             }
         }
-        println!();
+        println!("  (load {:.1})", load());
     }
     println!("macsph median {:.3} M particle-steps/s", median(ours) / 1e6);
     if !ratios.is_empty() {
