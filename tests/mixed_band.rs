@@ -6,7 +6,8 @@
 //!   prescribed exactly from each column's node row up.
 //! - The symptom it was built for: with the band fixed at `l`, the crater's floor reaches the
 //!   grid's nodes and gets no rebound, and the centre gauge under the drop parts from the
-//!   pure-SPH run. Following the surface, it stays with it.
+//!   pure-SPH run. Following the surface, it stays with it: within the spread of pure SPH's
+//!   own runs with the Courant factor nudged in the seventh digit.
 //! - Two runs of a following band are bitwise equal: its rules compare sums with thresholds.
 
 mod common;
@@ -121,22 +122,42 @@ fn centre_gauge(world: &mut World) -> Vec<f32> {
     out
 }
 
+/// The Courant factors of pure SPH's other draws: the scene's 0.25 off in the seventh digit.
+/// The flow is chaotic once the drop lands, so these sum the same physics in another rounding
+/// and measure how far pure SPH moves from itself.
+const DRAWS: [&str; 2] = ["cfl = 0.2499999\n", "cfl = 0.2500001\n"];
+
+/// The following band may differ from pure SPH by pure SPH's own spread plus this much, m: a
+/// twentieth of the particle spacing, under what the gauge resolves.
+const MARGIN: f32 = 1e-3;
+
 #[test]
 fn crater_floor_rebounds_when_the_band_follows_the_surface() {
     let sph = centre_gauge(&mut coarse_drop("sph", true));
-    let fixed = centre_gauge(&mut coarse_drop("mixed", false));
-    let follow = centre_gauge(&mut coarse_drop("mixed", true));
     let worst = |run: &[f32]| {
         run.iter()
             .zip(&sph)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0f32, f32::max)
     };
+    let spread = DRAWS
+        .iter()
+        .map(|cfl| {
+            let mut w = common::coarse_world("drop.toml", "sph", |text| {
+                assert!(text.contains("cfl = 0.25\n"));
+                text.replacen("cfl = 0.25\n", cfl, 1)
+            });
+            worst(&centre_gauge(&mut w))
+        })
+        .fold(0.0f32, f32::max);
+    let fixed = centre_gauge(&mut coarse_drop("mixed", false));
+    let follow = centre_gauge(&mut coarse_drop("mixed", true));
     let (e_fixed, e_follow) = (worst(&fixed), worst(&follow));
     let depth = sph.iter().copied().fold(f32::INFINITY, f32::min);
     println!(
-        "crater floor (sph) {depth:.4} m; centre gauge against sph: fixed band {:.1} mm, \
-         following band {:.1} mm",
+        "crater floor (sph) {depth:.4} m; centre gauge against sph: pure SPH's other draws \
+         {:.1} mm, fixed band {:.1} mm, following band {:.1} mm",
+        spread * 1e3,
         e_fixed * 1e3,
         e_follow * 1e3
     );
@@ -150,14 +171,18 @@ fn crater_floor_rebounds_when_the_band_follows_the_surface() {
         "following band: the centre gauge parts from sph by {:.1} mm",
         e_follow * 1e3
     );
-    // Following takes at least a third off the fixed band's deviation (1.9 mm against 1.0 mm
-    // at this resolution; most of what the fixed band once added, 3.7 mm, came from walls that
-    // carried no pressure gradient along themselves).
+    // Following, the mixed run is another draw of pure SPH: no farther from it than pure SPH
+    // with its Courant factor nudged in the seventh digit, plus the margin. (At this spacing
+    // the fixed band is within that spread too: following against fixed measured 1.0 against
+    // 1.9 mm, 1.5 against 1.5 mm and 2.5 against 3.7 mm under three summation orders of the
+    // neighbour pass, so the test claims no order between them. At the bundled spacing the
+    // fixed band's crater does not come back: docs/benchmarks.md.)
     assert!(
-        e_follow < e_fixed / 1.5,
-        "following the surface should take a third off the fixed band's {:.1} mm (got {:.1} mm)",
-        e_fixed * 1e3,
-        e_follow * 1e3
+        e_follow <= spread + MARGIN,
+        "following band: {:.1} mm from pure SPH, beyond pure SPH's own spread {:.1} mm + {:.1} mm",
+        e_follow * 1e3,
+        spread * 1e3,
+        MARGIN * 1e3
     );
 }
 
