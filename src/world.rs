@@ -22,7 +22,7 @@ use crate::observe::Layers;
 use crate::particles::{fixed_sum, ParticleClass, Particles, PermuteScratch};
 use crate::scene::{Mode, Scene, ViscositySpec};
 use crate::sph::boundary::{Boundary, Walls};
-use crate::sph::grid::{CellLayout, NeighbourGrid};
+use crate::sph::grid::{CellLayout, NeighbourGrid, CELLS_PER_SUPPORT};
 use crate::sph::kernel::Kernel;
 use crate::sph::{self, SphScratch, Tait};
 
@@ -322,7 +322,7 @@ impl World {
             container.min - Vec3::splat(reach),
             container.max + Vec3::splat(reach),
         );
-        let layout = CellLayout::covering(domain, kernel.support);
+        let layout = CellLayout::covering_support(domain, kernel.support, CELLS_PER_SUPPORT);
         let mut boundary = Boundary::sample(&walls, s, kernel.support, mass, layout);
         if let Some(f) = &spec.effects.wall_friction {
             boundary.set_rough(|p| f.acts_at(p, &container));

@@ -1,5 +1,5 @@
-//! The counting-sort neighbour grid finds exactly the brute-force neighbours, including
-//! particles lying exactly on cell borders.
+//! The counting-sort neighbour grid finds exactly the brute-force neighbours, with cells of a
+//! whole support or a fraction of it, including particles lying exactly on cell borders.
 
 use std::collections::BTreeSet;
 
@@ -14,8 +14,12 @@ fn lcg(seed: &mut u64) -> f32 {
     (*seed >> 40) as f32 / (1u64 << 24) as f32
 }
 
-fn check(points: &[Vec3], cell: f32, domain: Aabb) {
-    let layout = CellLayout::covering(domain, cell);
+/// Every particle's neighbours within `support`, found through a grid of cells `support/reach`
+/// wide, are exactly the brute-force ones.
+fn check(points: &[Vec3], support: f32, reach: i32, domain: Aabb) {
+    let layout = CellLayout::covering_support(domain, support, reach);
+    assert_eq!(layout.reach, reach);
+    let cell = support;
     let mut grid = NeighbourGrid::new(layout);
     grid.build(points, None);
     // A permutation of all indices.
@@ -47,12 +51,15 @@ fn grid_neighbours_equal_brute_force_on_random_particles() {
     let pts: Vec<Vec3> = (0..3000)
         .map(|_| Vec3::new(lcg(&mut seed), lcg(&mut seed) * 0.7, lcg(&mut seed) * 0.5))
         .collect();
-    check(&pts, 0.08, domain);
+    for reach in 1..=3 {
+        check(&pts, 0.08, reach, domain);
+    }
 }
 
 #[test]
 fn grid_neighbours_equal_brute_force_on_cell_borders() {
-    // Every particle on a cell face, edge or corner, plus the domain's boundary planes.
+    // Every particle on a cell face, edge or corner (of cells a support or half a support
+    // wide), plus the domain's boundary planes.
     let cell = 0.1;
     let domain = Aabb::new(Vec3::ZERO, Vec3::splat(0.6));
     let mut pts = Vec::new();
@@ -65,7 +72,9 @@ fn grid_neighbours_equal_brute_force_on_cell_borders() {
             }
         }
     }
-    check(&pts, cell, domain);
+    for reach in 1..=2 {
+        check(&pts, cell, reach, domain);
+    }
 }
 
 #[test]

@@ -1,30 +1,54 @@
-//! The paper's "storage matrix": a uniform grid of `2h × 2h × 2h` cells over the domain.
+//! The paper's "storage matrix": a uniform grid of cubic cells over the domain, of edge
+//! `2h/r` for a reach of `r` cells ([`CELLS_PER_SUPPORT`] in the world's grids).
 //! Built every step by a parallel counting sort of particle indices by cell, into flat
 //! arrays (`cell_start`, `sorted`) — the only neighbour storage there is. The neighbours of a
-//! particle in cell `(x, y, z)` lie in the 27 cells around it; because cells are numbered
-//! with `x` fastest, the three cells `(x−1..x+1, y', z')` are one contiguous run of `sorted`,
-//! so a neighbour query reads nine contiguous runs.
+//! particle in cell `(x, y, z)` lie in the `(2r + 1)³` cells around it; because cells are
+//! numbered with `x` fastest, the cells `(x−r..x+r, y', z')` are one contiguous run of `sorted`,
+//! so a neighbour query reads `(2r + 1)²` contiguous runs.
+//!
+//! Why half-support cells: the candidates a query reads fill a cube of edge `(2r + 1)·2h/r`
+//! around the particle, of which the support's sphere is `4π/3 / ((2r + 1)/r)³`: 15.5 % for
+//! `r = 1`, 26.8 % for `r = 2`, so the pass tests 42 % fewer candidates that are not neighbours.
 
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
 use crate::geometry::Aabb;
 
+/// Cells per kernel support in the world's grids (the reach of a neighbour query, in cells).
+pub const CELLS_PER_SUPPORT: i32 = 2;
+
 /// Cell layout shared by every grid of a world (fluid, boundary, gauges).
 #[derive(Clone, Copy, Debug)]
 pub struct CellLayout {
     /// Lower corner of cell (0, 0, 0), metres.
     pub origin: Vec3,
-    /// Cell edge, metres (the kernel support `2h`).
+    /// Cell edge, metres (the kernel support `2h` over `reach`).
     pub cell: f32,
     inv_cell: f32,
     /// Cell counts per axis.
     pub dims: IVec3,
+    /// How many cells a support spans: every point within the support of a point of cell `c`
+    /// lies in the cells within `reach` of `c` along each axis.
+    pub reach: i32,
 }
 
 impl CellLayout {
-    /// Cells of edge `cell` covering `domain` (every point of `domain` falls in a cell).
+    /// Cells of edge `cell` covering `domain` (every point of `domain` falls in a cell), for a
+    /// support of one cell.
     pub fn covering(domain: Aabb, cell: f32) -> Self {
+        Self::with_cell(domain, cell, 1)
+    }
+
+    /// Cells of edge `support / reach` covering `domain`, widened by a few ulps so that rounding
+    /// in [`CellLayout::coords`] never puts two points less than `support` apart more than
+    /// `reach` cells apart.
+    pub fn covering_support(domain: Aabb, support: f32, reach: i32) -> Self {
+        let reach = reach.max(1);
+        Self::with_cell(domain, support / reach as f32 * (1.0 + 8.0 * f32::EPSILON), reach)
+    }
+
+    fn with_cell(domain: Aabb, cell: f32, reach: i32) -> Self {
         let size = domain.size();
         let dims = ((size / cell).floor().as_ivec3() + IVec3::ONE).max(IVec3::ONE);
         Self {
@@ -32,6 +56,7 @@ impl CellLayout {
             cell,
             inv_cell: 1.0 / cell,
             dims,
+            reach,
         }
     }
 
@@ -166,10 +191,12 @@ impl NeighbourGrid {
         self.sorted.is_empty()
     }
 
-    /// The (at most nine) contiguous ranges of `sorted` that cover the 27 cells around `c`.
+    /// The (at most `(2r + 1)²`) contiguous ranges of `sorted` that cover the cells within the
+    /// reach `r` of `c`.
     #[inline(always)]
     pub fn runs_around(&self, c: IVec3, f: impl FnMut(std::ops::Range<usize>)) {
-        self.runs_in(c - IVec3::ONE, c + IVec3::ONE, f)
+        let r = IVec3::splat(self.layout.reach);
+        self.runs_in(c - r, c + r, f)
     }
 
     /// The contiguous ranges of `sorted` (one per row along x) that cover the cells from `lo` to
@@ -194,7 +221,7 @@ impl NeighbourGrid {
         }
     }
 
-    /// Call `f(j)` for every sorted particle `j` within the 27 cells around `p`
+    /// Call `f(j)` for every sorted particle `j` within the reach of `p`'s cell
     /// (a superset of those within `2h`; the caller tests the distance).
     #[inline]
     pub fn for_each_candidate(&self, p: Vec3, mut f: impl FnMut(u32)) {

@@ -200,9 +200,10 @@ pub enum Share<'a> {
 /// cell: each is in exactly one of the two lists, each list in grid order.
 #[derive(Debug, Default)]
 pub struct CellSplit {
-    /// Per neighbour cell: it or one of the 26 around it holds a particle of the class asked.
+    /// Per neighbour cell: it or one of the cells within the reach around it holds a particle of
+    /// the class asked.
     flags: Vec<bool>,
-    /// Per neighbour cell: it or one of its two neighbours along x holds one (scratch).
+    /// Per neighbour cell: it or one of the cells within the reach along x holds one (scratch).
     widen: Vec<bool>,
     unflagged: Vec<u32>,
     flagged: Vec<u32>,
@@ -216,7 +217,7 @@ pub struct CellSplit {
 const SPLIT_BLOCK: usize = 256;
 
 impl CellSplit {
-    /// Flags the cells of `grid` that have a particle of class `of` within the 27 cells around
+    /// Flags the cells of `grid` that have a particle of class `of` within the reach around
     /// them (so that only their particles may have such a neighbour), and lists the particles
     /// of either kind of cell.
     pub fn near_class(&mut self, grid: &NeighbourGrid, class: &[ParticleClass], of: ParticleClass) {
@@ -231,19 +232,25 @@ impl CellSplit {
                 .iter()
                 .any(|&i| class[i as usize] == of)
         };
-        // Per row of cells along x (row `y + dy·z`): the cells holding one, widened by a cell
-        // along x; then each row ORs the (at most nine) rows around it in y and z.
+        let r = grid.layout.reach.max(1) as usize;
+        // Per row of cells along x (row `y + dy·z`): the cells holding one, widened by the
+        // reach along x; then each row ORs the rows within the reach in y and z.
         self.widen
             .par_chunks_mut(dx)
             .enumerate()
             .with_min_len(8)
             .for_each(|(row, out)| {
                 let base = row * dx;
-                let (mut before, mut here) = (false, holds(base));
                 for (x, o) in out.iter_mut().enumerate() {
-                    let after = x + 1 < dx && holds(base + x + 1);
-                    *o = before | here | after;
-                    (before, here) = (here, after);
+                    *o = holds(base + x);
+                }
+                for _ in 0..r {
+                    let mut before = false;
+                    for x in 0..dx {
+                        let here = out[x];
+                        out[x] = before | here | (x + 1 < dx && out[x + 1]);
+                        before = here;
+                    }
                 }
             });
         let along_x = &self.widen;
@@ -254,8 +261,8 @@ impl CellSplit {
             .for_each(|(row, out)| {
                 let (y, z) = (row % dy, row / dy);
                 out.fill(false);
-                for zz in z.saturating_sub(1)..=(z + 1).min(dz - 1) {
-                    for yy in y.saturating_sub(1)..=(y + 1).min(dy - 1) {
+                for zz in z.saturating_sub(r)..=(z + r).min(dz - 1) {
+                    for yy in y.saturating_sub(r)..=(y + r).min(dy - 1) {
                         let from = &along_x[(yy + dy * zz) * dx..][..dx];
                         for (o, &f) in out.iter_mut().zip(from) {
                             *o |= f;
