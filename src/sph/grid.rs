@@ -45,7 +45,11 @@ impl CellLayout {
     /// `reach` cells apart.
     pub fn covering_support(domain: Aabb, support: f32, reach: i32) -> Self {
         let reach = reach.max(1);
-        Self::with_cell(domain, support / reach as f32 * (1.0 + 8.0 * f32::EPSILON), reach)
+        Self::with_cell(
+            domain,
+            support / reach as f32 * (1.0 + 8.0 * f32::EPSILON),
+            reach,
+        )
     }
 
     fn with_cell(domain: Aabb, cell: f32, reach: i32) -> Self {
