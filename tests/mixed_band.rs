@@ -173,10 +173,11 @@ fn crater_floor_rebounds_when_the_band_follows_the_surface() {
     );
     // Following, the mixed run is another draw of pure SPH: no farther from it than pure SPH
     // with its Courant factor nudged in the seventh digit, plus the margin. (At this spacing
-    // the fixed band is within that spread too: following against fixed measured 1.0 against
-    // 1.9 mm, 1.5 against 1.5 mm and 2.5 against 3.7 mm under three summation orders of the
-    // neighbour pass, so the test claims no order between them. At the bundled spacing the
-    // fixed band's crater does not come back: docs/benchmarks.md.)
+    // the fixed band is about as close: following against fixed measured 1.0 against 1.9 mm
+    // with pure SPH's draws 0.9 mm apart, 1.5 against 1.5 mm with them 1.8 mm apart, and 2.5
+    // against 3.7 mm, under three summation orders of the neighbour pass; so the test claims no
+    // order between the two. At the bundled spacing the fixed band's crater does not come
+    // back: docs/benchmarks.md.)
     assert!(
         e_follow <= spread + MARGIN,
         "following band: {:.1} mm from pure SPH, beyond pure SPH's own spread {:.1} mm + {:.1} mm",
