@@ -17,9 +17,10 @@
 //! is 0.15 ms): the block is at rest, so the cost of a step does not depend on it.
 //!
 //! Each round's line ends with the machine's load average: the peer's OpenMP threads spin while
-//! they wait, so on a busy machine it loses far more than macsph does (a round with the load at
-//! 4–5 on the 2 cores measured it 2–5 times slower than on the idle machine). Compare rounds run
-//! with the machine otherwise idle.
+//! they wait, so on a busy machine it loses far more than macsph does (on this 2-core machine:
+//! about 100 ms a step with the load at 2.5, 280–520 ms with it at 4–8, where macsph went from
+//! about 100 to 120–220 ms). Compare rounds run with the machine otherwise idle; setting
+//! `OMP_WAIT_POLICY=PASSIVE` (the peer inherits the environment) stops the spinning.
 //!
 //! When the peer is not installed, the bench says so and runs macsph alone.
 //!
