@@ -136,6 +136,10 @@ impl World {
     pub fn boundary(&self) -> &Boundary {
         &self.boundary
     }
+    /// Bench hook: the wall particles, to time a step without them (`benches/wall_cost.rs`).
+    pub fn boundary_mut(&mut self) -> &mut Boundary {
+        &mut self.boundary
+    }
     pub fn gauges(&self) -> &[Gauge] {
         &self.gauges
     }

@@ -19,7 +19,7 @@ use crate::mac::MacGrid;
 use crate::particles::{ParticleClass, PermuteScratch};
 use crate::scene::{Mode, Scene, SceneSpec, ViscositySpec};
 use crate::sph::boundary::{Boundary, Walls};
-use crate::sph::grid::{CellLayout, NeighbourGrid};
+use crate::sph::grid::{CellLayout, NeighbourGrid, CELLS_PER_SUPPORT};
 use crate::sph::{self, SphScratch, Tait};
 use crate::world::{SphParams, World};
 
@@ -195,7 +195,7 @@ impl World {
             container.min - Vec3::splat(reach),
             container.max + Vec3::splat(reach),
         );
-        let layout = CellLayout::covering(domain, kernel.support);
+        let layout = CellLayout::covering_support(domain, kernel.support, CELLS_PER_SUPPORT);
         let mut boundary = Boundary::sample(&walls, s, kernel.support, mass, layout);
         if let Some(f) = &spec.effects.wall_friction {
             boundary.set_rough(|p| f.acts_at(p, &container));
