@@ -115,7 +115,7 @@ impl Side {
                     x: c.min.x + (c.max.x - c.min.x) * a / FIELD_N as f32,
                     z: c.min.z + (c.max.z - c.min.z) * b / FIELD_N as f32,
                 };
-                Gauge::new(&spec, &world.boundary(), &world.kernel())
+                Gauge::new(&spec, world.boundary(), world.kernel())
             })
             .collect();
         let fields = vec![field.iter().map(|f| world.gauge_height(f)).collect()];

@@ -5,15 +5,12 @@
 
 mod common;
 
-use common::scene::tank;
-
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::process::{Command, Stdio};
 use std::thread;
 use std::time::Duration;
 
-use glam::Vec3;
 use macsph::control::{self, tcp::ControlServer, Source};
 use macsph::metrics::MemoryMetrics;
 use macsph::run::{run, run_controlled, RunOptions};
@@ -21,14 +18,7 @@ use macsph::world::World;
 
 /// Two blocks in a pool, the left one the set the tests push.
 fn scene() -> String {
-    tank([0.3, 0.3, 0.1], 0.02)
-        .sound(20.0)
-        .block("pool", [0.0, 0.0, 0.0], [0.3, 0.1, 0.1])
-        .block("left", [0.02, 0.04, 0.02], [0.1, 0.1, 0.08])
-        .gravity()
-        .viscosity(0.02)
-        .end(10.0)
-        .text()
+    common::scene::pool_with_left()
 }
 
 const STEPS: u64 = 150;
@@ -55,21 +45,6 @@ const BAD: [&str; 14] = [
     "fly away",
     "",
 ];
-
-fn positions(w: &World) -> Vec<[u32; 3]> {
-    // Stable order: by particle id (reordering permutes the arrays).
-    let mut v: Vec<(u32, Vec3)> = w
-        .particles()
-        .id
-        .iter()
-        .copied()
-        .zip(w.particles().x.iter().copied())
-        .collect();
-    v.sort_by_key(|p| p.0);
-    v.iter()
-        .map(|(_, x)| x.to_array().map(f32::to_bits))
-        .collect()
-}
 
 fn steps(n: u64) -> RunOptions {
     RunOptions {
@@ -149,7 +124,7 @@ fn tcp_command_equals_the_script_and_bad_input_changes_nothing() {
     assert_eq!(w.step_count(), STEPS);
     assert_eq!(w.sets(), expected.sets(), "refused selections made no set");
     assert!(
-        positions(&w) == positions(&expected),
+        common::positions(&w) == common::positions(&expected),
         "the TCP command must push exactly as the script does"
     );
 }
@@ -298,7 +273,10 @@ fn half_lines_megabyte_lines_and_floods_do_not_disturb_the_run() {
     assert!(c.ask("resume").starts_with("ok resumed"));
     let (w, m) = run.join().unwrap();
     assert_eq!(m.rows.len() as u64, STEPS, "every step has its row");
-    assert!(positions(&w) == positions(&quiet), "nothing was pushed");
+    assert!(
+        common::positions(&w) == common::positions(&quiet),
+        "nothing was pushed"
+    );
     // After the run, the port answers that it has ended.
     let r = c.ask("list");
     assert_eq!(r, "error the run has ended");
@@ -367,7 +345,7 @@ fn a_force_in_newtons_is_spread_over_the_set_mass() {
     let (remote, inbox) = control::channel();
     let mut c = control::Controller::new(Some(inbox));
     let k = w.sets().iter().position(|s| s == "left").unwrap();
-    let mass = macsph::sets::stats(&w.particles(), k + 1)[k].mass;
+    let mass = macsph::sets::stats(w.particles(), k + 1)[k].mass;
     let asker = thread::spawn(move || remote.submit("force left newton 0 12 0", Source::Console));
     while w.forces().active().is_empty() {
         c.drain(&mut w);
@@ -399,9 +377,9 @@ fn a_parameter_change_keeps_the_forces_acting() {
         .iter()
         .any(|s| s.stage == macsph::stage::Stage::Forces));
     let k = w.sets().iter().position(|s| s == "left").unwrap();
-    let y0 = macsph::sets::stats(&w.particles(), k + 1)[k].com.y;
+    let y0 = macsph::sets::stats(w.particles(), k + 1)[k].com.y;
     run(&mut w, &mut [], &steps(STEPS)).unwrap();
-    let y1 = macsph::sets::stats(&w.particles(), k + 1)[k].com.y;
+    let y1 = macsph::sets::stats(w.particles(), k + 1)[k].com.y;
     // 30 m/s² (20 net) for 0.02 s, then coasting: well over a millimetre by step 150.
     assert!(y1 - y0 > 2e-3, "the pushed set rose {} m", y1 - y0);
 }

@@ -108,7 +108,7 @@ depth = 0.12
 
 fn centre(world: &World, name: &str) -> DVec3 {
     let k = world.sets().iter().position(|s| s == name).expect("set");
-    sets::stats(&world.particles(), k + 1)[k].com
+    sets::stats(world.particles(), k + 1)[k].com
 }
 
 /// Run to `t`, returning how far `left` and `right` moved.
@@ -165,7 +165,7 @@ fn force_on_a_set_of_mac_markers_reaches_the_grid() {
 fn force_on_a_deep_set_in_a_mixed_run_reaches_the_grid() {
     let w = common::world_from(DEEP);
     let k = w.sets().iter().position(|s| s == "left").unwrap();
-    let p = &w.particles();
+    let p = w.particles();
     assert!(
         (0..p.len())
             .filter(|&i| p.sets[i] & (1 << k) != 0)

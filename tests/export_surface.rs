@@ -69,7 +69,7 @@ fn a_ball_of_particles_meshes_to_a_closed_surface_of_the_balls_volume() {
 #[test]
 fn the_mixed_drops_pool_meshes_at_its_water_level_with_the_mac_markers_inside() {
     let world = common::coarse_world("drop.toml", "mixed", |t| t);
-    let p = &world.particles();
+    let p = world.particles();
     assert!(
         p.class.contains(&ParticleClass::Mac),
         "no MAC markers to mesh"

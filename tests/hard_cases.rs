@@ -61,7 +61,7 @@ struct Report {
 
 /// Gravity's potential energy plus the elastic energy of compression, J.
 fn potential(world: &World) -> f64 {
-    let p = &world.particles();
+    let p = world.particles();
     let elastic: f64 = (0..p.len())
         .map(|i| p.mass[i] as f64 * world.tait().elastic_energy(p.rho[i]))
         .sum();
@@ -76,7 +76,7 @@ fn floor_potential(world: &World) -> f64 {
 }
 
 fn check_finite(world: &World, context: &str) {
-    let p = &world.particles();
+    let p = world.particles();
     for i in 0..p.len() {
         assert!(
             p.x[i].is_finite()
@@ -247,7 +247,7 @@ fn mixed_splash() -> (f32, f32, f32) {
     }
     let (mut deepest_drop, mut highest_marker) = (f32::INFINITY, f32::NEG_INFINITY);
     run_case("mixed_splash.toml", None, Span::Until(0.3), |w| {
-        let p = &w.particles();
+        let p = w.particles();
         for i in 0..p.len() {
             let id = p.id[i] as usize;
             if in_drop[id] {

@@ -12,7 +12,7 @@ use macsph::world::World;
 /// Every particle is a marker inside an open cell of the grid and inside the container.
 fn assert_markers_inside(world: &World, what: &str) {
     let grid = world.mac_grid().expect("mac mode has a grid");
-    let p = &world.particles();
+    let p = world.particles();
     for (i, x) in p.x.iter().enumerate() {
         assert!(
             grid.is_open(x.as_dvec3()) && world.walls().is_fluid(*x),

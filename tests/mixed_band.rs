@@ -52,7 +52,7 @@ fn layout_fault(world: &World) -> Option<String> {
             }
         }
     }
-    let p = &world.particles();
+    let p = world.particles();
     let support2 = world.kernel().support * world.kernel().support;
     let active: Vec<_> = (c.nodes.nodes.iter().zip(&c.nodes.active))
         .filter_map(|(n, &on)| on.then_some(n))
@@ -245,7 +245,7 @@ fn the_grid_step_beside_the_far_forces_changes_no_bit() {
     assert_eq!(a.step_count(), b.step_count());
     let bits = |v: glam::Vec3| v.to_array().map(f32::to_bits);
     for i in 0..a.particles().len() {
-        let (pa, pb) = (&a.particles(), &b.particles());
+        let (pa, pb) = (a.particles(), b.particles());
         let id = pa.id[i];
         assert_eq!(id, pb.id[i]);
         assert_eq!(bits(pa.x[i]), bits(pb.x[i]), "x of particle {id}");

@@ -27,7 +27,7 @@ fn tank_scene() -> String {
 
 /// Mean of `p − ρ0·g·(η − y)` over the particles of `class` with `lo ≤ y < hi`, and their count.
 fn excess(world: &World, class: ParticleClass, lo: f32, hi: f32, surface: f32) -> (f64, usize) {
-    let p = &world.particles();
+    let p = world.particles();
     let rho_g = (world.tait().rho0 * 9.81) as f64;
     let (mut sum, mut n) = (0.0, 0);
     for i in 0..p.len() {
@@ -111,7 +111,7 @@ fn deep_tank_at_rest_is_continuous_across_the_interface() {
     }
 
     let vmax_allowed = 0.01 * (g * height).sqrt();
-    let p = &world.particles();
+    let p = world.particles();
     let mut vmax = 0.0f32;
     let mut checked = 0;
     for i in 0..p.len() {

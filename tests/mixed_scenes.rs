@@ -31,7 +31,7 @@ struct Snapshot {
 
 impl Snapshot {
     fn take(world: &World, s: &mut Snapshot) {
-        let p = &world.particles();
+        let p = world.particles();
         for i in 0..p.len() {
             let id = p.id[i] as usize;
             s.x[id] = p.x[i];
@@ -86,7 +86,7 @@ fn run(mut world: World, until: f64) -> Outcome {
         Snapshot::take(&world, &mut snap);
         world.step().unwrap_or_else(|e| panic!("{e}"));
         let dt = world.dt();
-        let p = &world.particles();
+        let p = world.particles();
         // Class changes: the speed changes by less than dt·g plus the spread of the neighbours'
         // velocities (the largest |v_j − v_i| within 2h at the start of the step).
         let grid = world.neighbour_grid();
@@ -146,7 +146,7 @@ fn run(mut world: World, until: f64) -> Outcome {
             );
         }
     }
-    let p = &world.particles();
+    let p = world.particles();
     assert_eq!(world.len(), n0, "particle count changed");
     assert_eq!(world.total_mass(), mass0, "total mass changed");
     for i in 0..p.len() {

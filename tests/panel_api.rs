@@ -12,40 +12,12 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::Duration;
 
-use glam::Vec3;
 use macsph::control::{self, Source};
 use macsph::observe::{LogLevel, Observer};
 use macsph::panel::http::{PanelServer, BURST};
 use macsph::panel::{Hub, PanelObserver, MAX_PAGES};
 use macsph::run::{run_controlled, RunOptions};
 use macsph::world::World;
-
-const SCENE: &str = r#"
-[container]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.3, 0.1]
-
-[particles]
-spacing = 0.02
-
-[fluid]
-speed_of_sound = 20.0
-
-[[block]]
-name = "pool"
-box = { min = [0.0, 0.0, 0.0], max = [0.3, 0.1, 0.1] }
-
-[[block]]
-name = "left"
-box = { min = [0.02, 0.04, 0.02], max = [0.1, 0.1, 0.08] }
-
-[effects]
-gravity = {}
-viscosity = { model = "artificial", alpha = 0.02 }
-
-[time]
-end = 10.0
-"#;
 
 const STEPS: u64 = 120;
 const COMMAND: &str = "force left 0 30 0 for 0.02";
@@ -61,20 +33,6 @@ const REFUSED: [&str; 8] = [
     "stop left",
     "fly away",
 ];
-
-fn positions(w: &World) -> Vec<[u32; 3]> {
-    let mut v: Vec<(u32, Vec3)> = w
-        .particles()
-        .id
-        .iter()
-        .copied()
-        .zip(w.particles().x.iter().copied())
-        .collect();
-    v.sort_by_key(|p| p.0);
-    v.iter()
-        .map(|(_, x)| x.to_array().map(f32::to_bits))
-        .collect()
-}
 
 /// Keeps the run's log lines.
 #[derive(Clone, Default)]
@@ -95,7 +53,7 @@ struct Live {
 
 /// A paused run of `STEPS` steps with a panel on a free loopback port.
 fn live() -> Live {
-    let mut w = common::world_from(SCENE);
+    let mut w = common::world_from(&common::scene::pool_with_left());
     let (remote, inbox) = control::channel();
     let hub = Hub::new();
     let server = PanelServer::bind(
@@ -226,7 +184,7 @@ fn a_panel_force_equals_the_console_command_bit_for_bit() {
     assert_eq!(w.step_count(), STEPS);
     assert_eq!(w.sets(), expected.sets(), "refused selections made no set");
     assert!(
-        positions(&w) == positions(&expected),
+        common::positions(&w) == common::positions(&expected),
         "the panel's command must push exactly as the console's does"
     );
     let source = "[panel 127.0.0.1:";
@@ -300,7 +258,7 @@ fn bad_requests_get_a_reason_and_change_nothing() {
     assert_eq!(post(addr, b"resume").0, 200);
     let (w, logs) = panel.finish();
     assert!(
-        positions(&w) == positions(&expected),
+        common::positions(&w) == common::positions(&expected),
         "bad requests changed the run"
     );
     assert!(
@@ -391,7 +349,7 @@ fn the_command_line_binds_loopback_and_warns_elsewhere() {
     let dir = std::env::temp_dir().join(format!("macsph-panel-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("pool.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, common::scene::pool_with_left()).unwrap();
     let run = |panel: &str| {
         Command::new(bin)
             .args([

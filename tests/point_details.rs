@@ -71,7 +71,7 @@ fn points_carry_stable_ids_density_pressure_and_sets() {
                 "id {id}: density {}",
                 rho[k]
             );
-            let expect = world_sets(&world.sets(), f.set_bits[i]);
+            let expect = world_sets(world.sets(), f.set_bits[i]);
             assert_eq!(sets[k], expect, "id {id}");
             by_id.insert(id, row.positions[k]);
         }

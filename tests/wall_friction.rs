@@ -16,7 +16,7 @@ fn scene() -> String {
 fn rough_walls(friction: &str) -> (usize, usize, usize) {
     let text = scene().replace("gravity = {}", &format!("gravity = {{}}\n{friction}"));
     let world = common::world_from(&text);
-    let b = &world.boundary();
+    let b = world.boundary();
     let below = |k: usize| b.packed[k].y < 0.0;
     let rough = (0..b.len()).filter(|&k| b.rough[k]).count();
     let rough_below = (0..b.len()).filter(|&k| b.rough[k] && below(k)).count();

@@ -102,3 +102,14 @@ pub fn toml_files(dir: &std::path::Path) -> Vec<PathBuf> {
     out.sort();
     out
 }
+
+/// Every particle's position, as bits, in the order of the particles' ids (reordering permutes
+/// the arrays): two runs are the same bit for bit when these are equal.
+pub fn positions(w: &World) -> Vec<[u32; 3]> {
+    let p = w.particles();
+    let mut v: Vec<(u32, glam::Vec3)> = p.id.iter().copied().zip(p.x.iter().copied()).collect();
+    v.sort_by_key(|q| q.0);
+    v.iter()
+        .map(|(_, x)| x.to_array().map(f32::to_bits))
+        .collect()
+}

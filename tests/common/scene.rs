@@ -122,3 +122,16 @@ impl SceneText {
         t
     }
 }
+
+/// A pool with a block named `left` above its floor, the set the control tests push: 0.3 ×
+/// 0.3 × 0.1 m at 0.02 m, gravity, artificial viscosity 0.02.
+pub fn pool_with_left() -> String {
+    tank([0.3, 0.3, 0.1], 0.02)
+        .sound(20.0)
+        .block("pool", [0.0, 0.0, 0.0], [0.3, 0.1, 0.1])
+        .block("left", [0.02, 0.04, 0.02], [0.1, 0.1, 0.08])
+        .gravity()
+        .viscosity(0.02)
+        .end(10.0)
+        .text()
+}
