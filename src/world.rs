@@ -143,9 +143,6 @@ impl World {
     pub fn gauges(&self) -> &[Gauge] {
         &self.gauges
     }
-    pub fn effects(&self) -> &Declared {
-        &self.effects
-    }
     pub fn gravity(&self) -> Option<&Gravity> {
         self.effects.gravity.as_ref()
     }
