@@ -37,6 +37,11 @@ use crate::observe::Layers;
 use crate::particles::ParticleClass;
 use crate::scene::{FollowParams, Mode, SceneSpec};
 
+/// How far, in cells, a node row's centre may fall short of `2h` above the limit and still count
+/// as that high: far above single precision's rounding of heights of a few metres (10⁻⁷ of a
+/// cell at 0.02 m), far below any height a scene gives on purpose (2 µm at 0.02 m).
+const ROW_SLACK: f64 = 1e-4;
+
 /// The layer heights and the mesh of a mixed run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Layout {
@@ -218,9 +223,12 @@ impl Layout {
             );
         }
         // Row j: the lowest whose centre is at least 2h above l, so that a node's kernel holds
-        // pure SPH particles only (see the module documentation).
+        // pure SPH particles only (see the module documentation). A centre that lies 2h above
+        // l but for the rounding of `l` and `h` in single precision counts as at least 2h
+        // above it (`ROW_SLACK`), or the nodes of a limit a whole number of cells under the
+        // surface would sit a needless row nearer it.
         let rel = (limit + 2.0 * h - floor) as f64 / cell;
-        let row = ((rel + 0.5).ceil() as usize).max(2);
+        let row = ((rel + 0.5 - ROW_SLACK).ceil() as usize).max(2);
         let node = floor as f64 + (row as f64 - 0.5) * cell;
         if node + 2.0 * h as f64 > surface as f64 + 1e-6 {
             return fail(
