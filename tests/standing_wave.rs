@@ -1,5 +1,6 @@
 //! The first sloshing mode of a closed tank against linear theory, `ω² = g·k·tanh(k·d)` with
-//! `k = π/L` (Lamb 1932, §257), in pure SPH at two resolutions and in mixed mode beside pure SPH.
+//! `k = π/L` (Lamb 1932, §257), in pure SPH at two resolutions, and in mixed mode at four interface
+//! depths beside pure SPH at 20 and 40 particles per depth.
 //!
 //! The tank is `scenes/standing_wave.toml`: quasi-2D, `L` = 0.4 m long, still depth 0.2 m,
 //! four particles thick between free-slip walls that carry the liquid's pressure gradient along
@@ -105,20 +106,69 @@ fn pure_sph_rings_at_the_linear_period_and_closer_at_finer_spacing() {
     );
 }
 
-/// From the shallowest SPH/MIXA limit this resolution can lay out (the nodes need `2h` of liquid
-/// above them: 0.08 m under the surface) to the deepest (the MIXB band's foot at the floor), as
-/// fractions of the still depth.
-const INTERFACES: [f64; 3] = [0.4, 0.55, 0.7];
+/// From the shallowest SPH/MIXA limit these resolutions can lay out (the nodes need `2h` of
+/// liquid above them: 0.06 m under the surface at 20 particles per depth) to the deepest (the
+/// MIXB band's foot at the floor), as fractions of the still depth.
+const INTERFACES: [f64; 4] = [0.3, 0.4, 0.55, 0.7];
 
-/// The mixed tank at 20 particles per depth with the limit at `fraction` of the depth.
-fn mixed_fine(fraction: f64) -> Ringing {
-    ring(tank(0.01, Mode::Mixed, fraction * DEPTH), 2.0)
+/// The mixed tank at `spacing` with the limit at each of [`INTERFACES`].
+fn mixed_runs(spacing: f64) -> Vec<(f64, Ringing)> {
+    INTERFACES
+        .iter()
+        .map(|&f| (f, ring(tank(spacing, Mode::Mixed, f * DEPTH), 2.0)))
+        .collect()
+}
+
+/// The mixed tank at 20 particles per depth (two tests read it).
+fn mixed_fine() -> &'static [(f64, Ringing)] {
+    static RUNS: OnceLock<Vec<(f64, Ringing)>> = OnceLock::new();
+    RUNS.get_or_init(|| mixed_runs(0.01))
+}
+
+/// Spacing at 40 particles per depth, m.
+const FINER: f64 = DEPTH / 40.0;
+
+/// `mixed` against `sph`, one line per interface depth; returns the largest period shift.
+fn compare(label: &str, sph: &Ringing, mixed: &[(f64, Ringing)]) -> f64 {
+    let mut worst = 0.0f64;
+    for (fraction, m) in mixed {
+        let shift = m.period / sph.period - 1.0;
+        worst = worst.max(shift.abs());
+        eprintln!(
+            "{label}, interface at {fraction} of the depth: mixed {:.4} s against pure SPH \
+             {:.4} s ({:+.2} %); asymmetry {:.2} % of the amplitude (pure SPH {:.2} %)",
+            m.period,
+            sph.period,
+            100.0 * shift,
+            100.0 * m.relative_asymmetry(),
+            100.0 * sph.relative_asymmetry()
+        );
+    }
+    worst
+}
+
+/// The bar of the coupling: at every interface depth the period within 1 % of pure SPH's and
+/// the ends as much mirror images as pure SPH's (its asymmetry + 1 point of the amplitude).
+fn assert_coupling_keeps_the_period(label: &str, sph: &Ringing, mixed: &[(f64, Ringing)]) {
+    for (fraction, m) in mixed {
+        let shift = m.period / sph.period - 1.0;
+        assert!(m.amplitude > 0.003, "the push rang the tank: {m:?}");
+        assert!(
+            shift.abs() <= 0.01,
+            "{label}, interface at {fraction} of the depth: the period moves {:+.2} %",
+            100.0 * shift
+        );
+        assert!(
+            m.relative_asymmetry() <= sph.relative_asymmetry() + 0.01,
+            "{label}, interface at {fraction} of the depth: the ends stop mirroring each other \
+             ({m:?} against {sph:?})"
+        );
+    }
 }
 
 #[test]
 fn mixed_rings_within_three_percent_of_linear_theory_at_every_interface_depth() {
-    for fraction in INTERFACES {
-        let mixed = mixed_fine(fraction);
+    for (fraction, mixed) in mixed_fine() {
         let e = mixed.period_error();
         eprintln!(
             "interface at {fraction} of the depth: mixed {:.4} s ({:+.2} % against linear \
@@ -137,36 +187,34 @@ fn mixed_rings_within_three_percent_of_linear_theory_at_every_interface_depth() 
 }
 
 #[test]
-#[ignore = "open limitation of the coupling: at 20 particles per depth the mixed tank rings \
-            faster than pure SPH (0.7445 s) by 1.26 % with the interface at 0.4 of the depth \
-            (0.29 % and 0.61 % at 0.55 and 0.7; the ends' asymmetry 2.3-2.9 % of the amplitude, \
-            pure SPH's 2.9 %); the SPH band just above the limit moves less horizontally than \
-            linear theory and the grid under it (docs/accuracy.md)"]
-fn the_coupling_keeps_the_pure_sph_period_at_every_interface_depth() {
-    let sph = pure_sph_fine();
-    let runs: Vec<(f64, Ringing)> = INTERFACES.iter().map(|&f| (f, mixed_fine(f))).collect();
-    for (fraction, mixed) in &runs {
-        eprintln!(
-            "interface at {fraction} of the depth: mixed {:.4} s against pure SPH {:.4} s \
-             ({:+.2} %); asymmetry {:.2} % of the amplitude (pure SPH {:.2} %)",
-            mixed.period,
-            sph.period,
-            100.0 * (mixed.period / sph.period - 1.0),
-            100.0 * mixed.relative_asymmetry(),
-            100.0 * sph.relative_asymmetry()
-        );
-    }
-    for (fraction, mixed) in &runs {
-        let shift = mixed.period / sph.period - 1.0;
-        assert!(
-            shift.abs() <= 0.01,
-            "interface at {fraction} of the depth: the period moves {:+.2} %",
-            100.0 * shift
-        );
-        assert!(
-            mixed.relative_asymmetry() <= sph.relative_asymmetry() + 0.01,
-            "interface at {fraction} of the depth: the ends stop mirroring each other \
-             ({mixed:?} against {sph:?})"
-        );
-    }
+fn the_coupling_keeps_the_pure_sph_period_at_40_per_depth_and_closer_than_at_20() {
+    let sph40 = ring(tank(FINER, Mode::Sph, 0.0), 2.0);
+    let mixed40 = mixed_runs(FINER);
+    let worst20 = compare("20 per depth", pure_sph_fine(), mixed_fine());
+    let worst40 = compare("40 per depth", &sph40, &mixed40);
+    eprintln!(
+        "largest period shift: {:.2} % at 20 per depth, {:.2} % at 40",
+        100.0 * worst20,
+        100.0 * worst40
+    );
+    assert_coupling_keeps_the_period("40 per depth", &sph40, &mixed40);
+    assert!(
+        worst40 < worst20,
+        "the coupling's period shift does not fall with the spacing: {:.2} % at 20 per depth, \
+         {:.2} % at 40",
+        100.0 * worst20,
+        100.0 * worst40
+    );
+}
+
+#[test]
+#[ignore = "open limitation of the coupling: at 20 particles per depth the mixed period moves \
+            from pure SPH's (0.7440 s) by +1.04 %, +1.24 %, -0.25 %, -1.03 % with the \
+            interface at 0.3, 0.4, 0.55, 0.7 of the depth, and by -1.03 % to +1.24 % over 17 \
+            depths from 0.3 to 0.7, as the layout puts the limit against the grid's rows \
+            (docs/accuracy.md); at 40 per depth the shift keeps the bar at every depth"]
+fn the_coupling_keeps_the_pure_sph_period_at_20_per_depth() {
+    let worst = compare("20 per depth", pure_sph_fine(), mixed_fine());
+    eprintln!("largest period shift: {:.2} %", 100.0 * worst);
+    assert_coupling_keeps_the_period("20 per depth", pure_sph_fine(), mixed_fine());
 }
