@@ -38,8 +38,8 @@ use crate::particles::ParticleClass;
 use crate::scene::{FollowParams, Mode, SceneSpec};
 
 /// How far, in cells, a node row's centre may fall short of `2h` above the limit and still count
-/// as that high: far above single precision's rounding of heights of a few metres (10⁻⁷ of a
-/// cell at 0.02 m), far below any height a scene gives on purpose (2 µm at 0.02 m).
+/// as that high: above single precision's rounding of a height of a few metres (about 10⁻⁵ of a
+/// 0.02 m cell), far below any difference a scene gives on purpose (2 µm at 0.02 m).
 const ROW_SLACK: f64 = 1e-4;
 
 /// The layer heights and the mesh of a mixed run.
