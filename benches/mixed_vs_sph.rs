@@ -229,9 +229,15 @@ fn main() {
         .world
         .coupling()
         .is_some_and(|c| c.layout().follow.is_some());
+    // A thin band (`[mixed] thickness`) has no fixed counterpart in the scene.
+    let thin = sides[1]
+        .1
+        .world
+        .coupling()
+        .is_some_and(|c| c.layout().thickness.is_some());
     if follows {
-        sides[1].0 = "follow";
-        if !follow_only {
+        sides[1].0 = if thin { "thin" } else { "follow" };
+        if !follow_only && !thin {
             sides.push((
                 "fixed",
                 Side::new(
@@ -320,9 +326,12 @@ fn main() {
     let sph = &sides[0].1;
     for (name, s) in &sides[1..] {
         println!(
-            "{name}: speed-up per simulated second: {:.3}×; per step: {:.3}×{}",
+            "{name}: speed-up per simulated second: {:.3}×; per step: {:.3}×; SPH-treated {:.1} % \
+             of the particles on average (ceiling N / N_treated = {:.2}×){}",
             (sph.wall / sph.world.time()) / (s.wall / s.world.time()),
             (sph.wall / sph.steps as f64) / (s.wall / s.steps as f64),
+            100.0 * s.treated / s.steps.max(1) as f64 / s.world.len() as f64,
+            s.world.len() as f64 * s.steps.max(1) as f64 / s.treated.max(1.0),
             if *name == "follow" {
                 format!("; at most {} columns dropped", s.dropped_max)
             } else {

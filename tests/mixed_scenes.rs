@@ -49,7 +49,12 @@ struct Outcome {
 }
 
 /// Run `world` to `until`, checking every step.
-fn run(mut world: World, until: f64) -> Outcome {
+fn run(world: World, until: f64) -> Outcome {
+    run_watched(world, until, |_| {})
+}
+
+/// [`run`], with `watch` called after every step.
+fn run_watched(mut world: World, until: f64, mut watch: impl FnMut(&World)) -> Outcome {
     let n0 = world.len();
     let mass0 = world.total_mass();
     let e0 = world.kinetic_energy() + world.potential_energy();
@@ -62,7 +67,9 @@ fn run(mut world: World, until: f64) -> Outcome {
         n0,
         counts,
         counts[0] + counts[1],
-        world.layers()
+        world
+            .layers()
+            .map(|l| (l.sph_mixa, l.mixa_mixb, l.mixb_mac, l.dropped.len()))
     );
     assert!(
         counts.iter().all(|&c| c > 0),
@@ -85,6 +92,7 @@ fn run(mut world: World, until: f64) -> Outcome {
     while world.time() < until {
         Snapshot::take(&world, &mut snap);
         world.step().unwrap_or_else(|e| panic!("{e}"));
+        watch(&world);
         let dt = world.dt();
         let p = world.particles();
         // Class changes: the speed changes by less than dt·g plus the spread of the neighbours'
@@ -201,4 +209,142 @@ fn cubes_run_mixed() {
         "only {} class changes",
         out.transitions
     );
+}
+
+/// A bundled thin-band scene (`drop_thin.toml`, `cubes_thin.toml`) coarsened like the others,
+/// its thickness doubled with the spacing: 0.08 m, 3.3h.
+fn coarse_thin(name: &str) -> World {
+    common::coarse_world(name, "mixed", |text| {
+        assert!(text.contains("thickness = 0.04\n"));
+        text.replacen("thickness = 0.04\n", "thickness = 0.08\n", 1)
+    })
+}
+
+/// Every `every` seconds, how far each column's limit lies from the band's own reading of its
+/// surface less the thickness ([`macsph::coupling::surface`]), at the columns whose four
+/// neighbours' surfaces lie within a cell of their own (elsewhere a neighbour may hold a column
+/// lower) and whose limit is below the highest the mesh allows (above it, a crest or a splash
+/// is simply SPH); and the largest offset over every column (how much thinner than the
+/// thickness the band ever was). Against an independent gauge, see `tests/standing_wave.rs`.
+struct Riding {
+    every: f64,
+    next: f64,
+    /// Over the columns checked: the lowest and highest offset, metres, and how many.
+    lo: f32,
+    hi: f32,
+    checked: usize,
+    /// Over all columns: the highest offset, metres.
+    hi_all: f32,
+    /// The MAC cell, metres.
+    cell: f32,
+}
+
+impl Riding {
+    fn new(every: f64) -> Self {
+        Self {
+            every,
+            next: 0.0,
+            lo: 0.0,
+            hi: 0.0,
+            checked: 0,
+            hi_all: f32::MIN,
+            cell: 0.0,
+        }
+    }
+
+    fn watch(&mut self, w: &World) {
+        if w.time() < self.next {
+            return;
+        }
+        self.next += self.every;
+        let c = w.coupling().unwrap();
+        let (nx, nz) = c.band.columns();
+        self.cell = c.layout().cell as f32;
+        let t = c.layout().thickness.unwrap();
+        let surface = &c.surface.as_ref().unwrap().heights;
+        for k in 0..nz {
+            for i in 0..nx {
+                let q = i + nx * k;
+                let off = c.band.column_limit(i, k) - (surface[q] - t);
+                self.hi_all = self.hi_all.max(off);
+                let mut near = vec![];
+                if i > 0 {
+                    near.push(q - 1);
+                }
+                if i + 1 < nx {
+                    near.push(q + 1);
+                }
+                if k > 0 {
+                    near.push(q - nx);
+                }
+                if k + 1 < nz {
+                    near.push(q + nx);
+                }
+                let gentle = near
+                    .iter()
+                    .all(|&n| (surface[n] - surface[q]).abs() <= self.cell);
+                if gentle && c.band.drop_of(i, k) > 0 {
+                    self.lo = self.lo.min(off);
+                    self.hi = self.hi.max(off);
+                    self.checked += 1;
+                }
+            }
+        }
+    }
+
+    fn assert_within_a_cell(&self, what: &str) {
+        let cell = self.cell;
+        println!(
+            "{what}: limit − (surface − thickness) over {} column samples from {:.1} to {:.1} \
+             mm, over all columns at most {:.1} mm (a cell: {:.0} mm)",
+            self.checked,
+            1e3 * self.lo,
+            1e3 * self.hi,
+            1e3 * self.hi_all,
+            1e3 * cell
+        );
+        assert!(self.checked > 1000, "{} column samples", self.checked);
+        assert!(
+            self.lo >= -cell && self.hi <= cell,
+            "{what}: a column's limit strays more than a cell from its surface less the \
+             thickness: {} to {} m",
+            self.lo,
+            self.hi
+        );
+        assert!(
+            self.hi_all <= cell,
+            "{what}: the band came {} m thinner than its thickness",
+            self.hi_all
+        );
+    }
+}
+
+/// The drop with the thin band, coarsened (see the module), 2 s: the same checks, and the band
+/// rides the crater and the waves.
+#[test]
+fn drop_runs_with_the_thin_band_riding_its_surface() {
+    let world = coarse_thin("drop_thin.toml");
+    let mut riding = Riding::new(0.02);
+    let out = run_watched(world, 2.0, |w| riding.watch(w));
+    assert!(
+        out.transitions > 100,
+        "only {} class changes",
+        out.transitions
+    );
+    riding.assert_within_a_cell("drop, thin band");
+}
+
+/// The cubes with the thin band, coarsened (see the module), 2 s: the same checks, and the band
+/// rides the holes the cubes leave and the pool's waves as the cubes fall back.
+#[test]
+fn cubes_run_with_the_thin_band_riding_its_surface() {
+    let world = coarse_thin("cubes_thin.toml");
+    let mut riding = Riding::new(0.02);
+    let out = run_watched(world, 2.0, |w| riding.watch(w));
+    assert!(
+        out.transitions > 100,
+        "only {} class changes",
+        out.transitions
+    );
+    riding.assert_within_a_cell("cubes, thin band");
 }

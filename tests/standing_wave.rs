@@ -18,6 +18,8 @@ use macsph::scene::{Mode, Scene};
 use macsph::study::Setting;
 use macsph::world::World;
 
+mod common;
+
 /// Tank length, m (`scenes/standing_wave.toml`).
 const LENGTH: f64 = 0.4;
 const G: f64 = 9.81;
@@ -29,13 +31,18 @@ const SAMPLE: f64 = 0.005;
 /// The bundled tank at `spacing` (four particles thick, `h` = 1.5 × spacing); in mixed mode the
 /// SPH/MIXA limit `interface` under the surface, on a grid of cells twice the spacing.
 fn tank(spacing: f64, mode: Mode, interface: f64) -> Scene {
+    tank_with(spacing, mode, Setting::MixedDepth(interface as f32))
+}
+
+/// The bundled tank at `spacing`, in `mode`, its `[mixed]` table set by `band`.
+fn tank_with(spacing: f64, mode: Mode, band: Setting) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/standing_wave.toml");
     let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
     for s in [
         Setting::Spacing(spacing as f32),
         Setting::CellSize(2.0 * spacing),
         Setting::Mode(mode),
-        Setting::MixedDepth(interface as f32),
+        band,
     ] {
         s.apply(&mut scene.spec, Some(4));
     }
@@ -45,6 +52,11 @@ fn tank(spacing: f64, mode: Mode, interface: f64) -> Scene {
 
 /// Run the tank for `periods` linear periods and fit the gauges (the study's schedule).
 fn ring(scene: Scene, periods: f64) -> Ringing {
+    ring_watched(scene, periods, |_| {})
+}
+
+/// [`ring`], with `watch` called at every gauge sample.
+fn ring_watched(scene: Scene, periods: f64, mut watch: impl FnMut(&World)) -> Ringing {
     let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
     let schedule = Schedule {
         fit_from: FIT_FROM,
@@ -56,6 +68,7 @@ fn ring(scene: Scene, periods: f64) -> Ringing {
             while w.time() < t - 1e-12 {
                 w.step().map_err(|e| e.to_string())?;
             }
+            watch(w);
             Ok(())
         })
         .unwrap_or_else(|e| panic!("{e}"))
@@ -186,18 +199,24 @@ fn mixed_rings_within_three_percent_of_linear_theory_at_every_interface_depth() 
     }
 }
 
+/// Pure SPH at 40 particles per depth (two tests compare with it).
+fn pure_sph_finer() -> &'static Ringing {
+    static RUN: OnceLock<Ringing> = OnceLock::new();
+    RUN.get_or_init(|| ring(tank(FINER, Mode::Sph, 0.0), 2.0))
+}
+
 #[test]
 fn the_coupling_keeps_the_pure_sph_period_at_40_per_depth_and_closer_than_at_20() {
-    let sph40 = ring(tank(FINER, Mode::Sph, 0.0), 2.0);
+    let sph40 = pure_sph_finer();
     let mixed40 = mixed_runs(FINER);
     let worst20 = compare("20 per depth", pure_sph_fine(), mixed_fine());
-    let worst40 = compare("40 per depth", &sph40, &mixed40);
+    let worst40 = compare("40 per depth", sph40, &mixed40);
     eprintln!(
         "largest period shift: {:.2} % at 20 per depth, {:.2} % at 40",
         100.0 * worst20,
         100.0 * worst40
     );
-    assert_coupling_keeps_the_period("40 per depth", &sph40, &mixed40);
+    assert_coupling_keeps_the_period("40 per depth", sph40, &mixed40);
     assert!(
         worst40 < worst20,
         "the coupling's period shift does not fall with the spacing: {:.2} % at 20 per depth, \
@@ -217,4 +236,42 @@ fn the_coupling_keeps_the_pure_sph_period_at_20_per_depth() {
     let worst = compare("20 per depth", pure_sph_fine(), mixed_fine());
     eprintln!("largest period shift: {:.2} %", 100.0 * worst);
     assert_coupling_keeps_the_period("20 per depth", pure_sph_fine(), mixed_fine());
+}
+
+/// The thin band at 40 particles per depth (`h` = 0.0075 m, cells of 0.01 m): every column's limit
+/// 0.025 m (3.3h) under its own surface, riding the standing wave's crests and troughs (two
+/// waves travelling opposite ways) down to a grid under an eighth of the depth.
+const THIN: f32 = 0.025;
+
+#[test]
+fn the_thin_band_keeps_the_pure_sph_period_and_rides_the_surface_within_a_cell() {
+    let scene = tank_with(FINER, Mode::Mixed, Setting::Thickness(THIN));
+    let cell = 2.0 * FINER as f32;
+    let (mut gauges, mut lo, mut hi, mut samples) = (Vec::new(), 0.0f32, 0.0f32, 0);
+    let thin = ring_watched(scene, 2.0, |w| {
+        if gauges.is_empty() {
+            gauges = common::column_gauges(w);
+        }
+        for off in common::thin_band_offsets(w, &gauges) {
+            (lo, hi) = (lo.min(off), hi.max(off));
+        }
+        samples += 1;
+    });
+    let sph = pure_sph_finer();
+    let thin = [(0.0, thin)];
+    compare("40 per depth, thin band", sph, &thin);
+    eprintln!(
+        "thin band over {samples} samples: limit − (surface − {THIN} m) from {:.2} to {:.2} mm \
+         (a cell: {:.0} mm)",
+        1e3 * lo,
+        1e3 * hi,
+        1e3 * cell
+    );
+    assert!(samples > 200, "{samples} samples");
+    assert!(
+        lo >= -cell && hi <= cell,
+        "a column's limit strays more than a cell from its surface less the thickness: \
+         {lo} to {hi} m"
+    );
+    assert_coupling_keeps_the_period("40 per depth, thin band", sph, &thin);
 }

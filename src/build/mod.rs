@@ -140,6 +140,23 @@ impl GridParts<'_> {
                 grid.set_prescribed_row(lay.row);
                 grid.set_velocity_interface(true);
                 let band = coupling::band::Band::new(lay);
+                // The thin band's columns start below the mesh's top row.
+                let (nx, nz) = band.columns();
+                if lay.start_drop > 0 {
+                    for k in 0..nz {
+                        for i in 0..nx {
+                            grid.set_column_top(i + 1, k + 1, band.node_row(i, k));
+                        }
+                    }
+                }
+                let surface = lay.thickness.map(|_| {
+                    coupling::surface::SurfaceHeights::new(
+                        &lay,
+                        &grid,
+                        spec.container.max[1],
+                        spec.particles.spacing,
+                    )
+                });
                 let nodes = coupling::nodes::Nodes::new(
                     &mut grid,
                     &band,
@@ -150,7 +167,7 @@ impl GridParts<'_> {
                 );
                 Ok((
                     Some(MacState::new(grid, self.body)),
-                    Some(Coupling::new(band, nodes)),
+                    Some(Coupling::new(band, nodes, surface)),
                 ))
             }
         }

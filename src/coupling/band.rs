@@ -64,14 +64,15 @@ impl Band {
     pub fn new(layout: Layout) -> Self {
         let [nx, _, nz] = layout.dims;
         let cell = layout.cell as f32;
-        Self {
+        let start = layout.start_drop as u8;
+        let mut me = Self {
             layout,
             nx,
             nz,
-            drop: vec![0; nx * nz],
+            drop: vec![start; nx * nz],
             held: vec![0.0; nx * nz],
-            next: vec![0; nx * nz],
-            deepest: 0,
+            next: vec![start; nx * nz],
+            deepest: start,
             changed: Vec::new(),
             cell,
             inv_cell: 1.0 / cell,
@@ -79,7 +80,11 @@ impl Band {
             origin_z: layout.origin.z as f32,
             reach: 2.0 * layout.h / cell,
             reach_drop: vec![0; SUB * SUB * nx * nz],
+        };
+        if start > 0 {
+            me.rebuild_reach();
         }
+        me
     }
 
     /// The columns `lo..=hi` within reach of some point of square `a` (of `SUB·n` along an axis).
@@ -147,12 +152,14 @@ impl Band {
         self.drop.iter().filter(|&&m| m > 0).count()
     }
 
-    /// The columns dropped below `l`: footprint `[x_min, z_min, x_max, z_max]` and limit, metres.
+    /// The columns dropped below `l` (every column for the thin band, whose limits all ride the
+    /// surface): footprint `[x_min, z_min, x_max, z_max]` and limit, metres.
     pub fn dropped(&self) -> Vec<([f32; 4], f32)> {
+        let all = self.layout.thickness.is_some();
         let mut out = Vec::new();
         for k in 0..self.nz {
             for i in 0..self.nx {
-                if self.drop_of(i, k) > 0 {
+                if all || self.drop_of(i, k) > 0 {
                     let (x0, z0) = (
                         self.origin_x + i as f32 * self.cell,
                         self.origin_z + k as f32 * self.cell,
@@ -231,6 +238,46 @@ impl Band {
                 self.next[c] = want;
             }
         }
+        self.settle();
+    }
+
+    /// The thin band (`[mixed] thickness = t`): each column's limit towards `t` under its free
+    /// surface `heights[i + nx·k]` (metres), one cell per call. A column drops a cell as soon as
+    /// its limit lies above `surface − t`, and rises one after its limit has lain more than a
+    /// cell below it for `hold` seconds: the limit stays between `surface − t − cell` and
+    /// `surface − t` while the surface moves less than a cell per step, so the nodes (`2h` above
+    /// the limit) stay at least `t − 2h` under it.
+    pub fn follow_surface(&mut self, dt: f32, heights: &[f32]) {
+        self.changed.clear();
+        let (Some(t), Some(f)) = (self.layout.thickness, self.layout.follow) else {
+            return;
+        };
+        let max = self.layout.max_drop as u8;
+        for c in 0..self.drop.len() {
+            let m = self.drop[c];
+            // The drop that puts the limit exactly `t` under the surface, in cells.
+            let want = (self.layout.limit - (heights[c] - t)) * self.inv_cell;
+            let mut next = m;
+            if want > m as f32 && m < max {
+                next = m + 1;
+                self.held[c] = 0.0;
+            } else if m > 0 && want < m as f32 - 1.0 {
+                self.held[c] += dt;
+                if self.held[c] >= f.hold {
+                    next = m - 1;
+                    self.held[c] = 0.0;
+                }
+            } else {
+                self.held[c] = 0.0;
+            }
+            self.next[c] = next;
+        }
+        self.settle();
+    }
+
+    /// Lowers the proposed drops until no column is more than one cell above a neighbour, then
+    /// makes them the band's.
+    fn settle(&mut self) {
         // No column more than one cell above a neighbour: lower until none is.
         loop {
             let mut moved = false;
@@ -299,6 +346,8 @@ mod tests {
                 ..FollowParams::default()
             }),
             max_drop,
+            thickness: None,
+            start_drop: 0,
         })
     }
 

@@ -45,6 +45,7 @@ pub mod from_grid;
 pub mod markers;
 pub mod nodes;
 pub mod sampler;
+pub mod surface;
 
 pub use crate::scene::layout::{initial_surface, mixed_cell_size, Layout, LayoutError};
 
@@ -150,6 +151,8 @@ pub struct Coupling {
     /// The band's limit per column (flat at `l`, or following the surface).
     pub band: band::Band,
     pub nodes: nodes::Nodes,
+    /// The thin band's per-column surface heights (`[mixed] thickness`).
+    pub surface: Option<surface::SurfaceHeights>,
     /// Per particle: takes part in SPH sums (every class but MAC); the neighbour grid's mask.
     pub in_sums: Vec<bool>,
     /// MIXA and MIXB particles of this step (indices).
@@ -169,10 +172,15 @@ pub struct Coupling {
 }
 
 impl Coupling {
-    pub fn new(band: band::Band, nodes: nodes::Nodes) -> Self {
+    pub fn new(
+        band: band::Band,
+        nodes: nodes::Nodes,
+        surface: Option<surface::SurfaceHeights>,
+    ) -> Self {
         Self {
             band,
             nodes,
+            surface,
             in_sums: Vec::new(),
             mix: Vec::new(),
             markers: Vec::new(),

@@ -253,6 +253,16 @@ fn band_origin(w: &World) -> String {
     let Some(f) = l.follow else {
         return String::new();
     };
+    if let Some(t) = l.thickness {
+        return format!(
+            "mixed.thickness = {t} m: every column's limit {t} m under its own surface, whole \
+             cells of {:.4} m, from {:.3} m down to {:.3} m (hold {} s before a rise)",
+            l.cell,
+            l.limit,
+            l.limit as f64 - l.max_drop as f64 * l.cell,
+            f.hold
+        );
+    }
     let what = if l.max_drop == 0 {
         "no room under l for a drop of one MAC cell: the band stays at l"
     } else {

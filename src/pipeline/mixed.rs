@@ -75,7 +75,11 @@ pub(crate) fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
     let (dt, p) = (w.dt, &mut w.particles);
     match stage {
         Band => {
-            if c.nodes.started() {
+            if let Some(surface) = c.surface.as_mut() {
+                surface.measure(&p.x);
+                c.band.follow_surface(dt, &surface.heights);
+                c.nodes.follow(&c.band, &mut mac.grid);
+            } else if c.nodes.started() {
                 let nodes = &c.nodes;
                 c.band.update(dt, |i, k, j| nodes.fraction_at(i, k, j));
                 c.nodes.follow(&c.band, &mut mac.grid);

@@ -63,6 +63,11 @@ pub struct Layout {
     pub follow: Option<FollowParams>,
     /// How many whole cells a column's limit may drop below `l` (0 without `follow`).
     pub max_drop: usize,
+    /// The thin band (`[mixed] thickness`): every column's limit this far under its own free
+    /// surface, metres. `l` is then the highest limit a column may rise to.
+    pub thickness: Option<f32>,
+    /// The drop every column starts at, in cells (0 but for the thin band).
+    pub start_drop: usize,
 }
 
 /// A scene whose mixed layout cannot be built: the field at fault and why.
@@ -159,6 +164,9 @@ impl Layout {
                     .into(),
             );
         };
+        if let Some(t) = mixed.thickness {
+            return Self::thin(spec, surface, t);
+        }
         let (limit, field) = match (mixed.limit, mixed.depth) {
             (Some(_), Some(_)) => {
                 return fail(
@@ -269,6 +277,110 @@ impl Layout {
             row,
             follow: mixed.follow,
             max_drop,
+            thickness: None,
+            start_drop: 0,
+        })
+    }
+
+    /// The thin band's layout: the node rows of every column exactly `2h` above its limit, the
+    /// columns starting at the lowest node row whose limit leaves at least `thickness` of liquid
+    /// above it, with room above that row for the limit to rise by about `thickness` (as far as
+    /// the container allows) and room below it down to the floor.
+    fn thin(spec: &SceneSpec, surface: f32, t: f32) -> Result<Layout, LayoutError> {
+        let mixed = spec.mixed.as_ref().expect("a mixed table");
+        let field = "mixed.thickness";
+        if mixed.limit.is_some() || mixed.depth.is_some() {
+            return fail(
+                field,
+                "give `thickness` (the band rides the surface) or `limit`/`depth` (it is fixed), \
+                 not both"
+                    .into(),
+            );
+        }
+        if mixed.follow.is_some() {
+            return fail(
+                field,
+                "`thickness` makes the band follow the surface everywhere: drop `[mixed.follow]`"
+                    .into(),
+            );
+        }
+        let h = spec.particles.h();
+        if !(t.is_finite() && t >= 3.0 * h * (1.0 - 1e-4)) {
+            return fail(
+                field,
+                format!(
+                    "must be at least 3h = {} m (the nodes 2h above the limit and h under the \
+                     surface), got {t}",
+                    3.0 * h
+                ),
+            );
+        }
+        let cell = mixed_cell_size(spec)?;
+        if cell > 4.0 * h as f64 + 1e-9 {
+            return fail(
+                "mac.cell_size",
+                format!(
+                    "{cell} m is larger than 4h = {} m: the MIXB band would reach into the \
+                     prescribed rows",
+                    4.0 * h
+                ),
+            );
+        }
+        let c = spec.container.aabb();
+        let floor = c.min.y as f64;
+        let two_h = 2.0 * h as f64;
+        // Node row j has its centre at floor + (j − ½)·cell and its limit 2h under that.
+        let centre = |j: usize| floor + (j as f64 - 0.5) * cell;
+        let start = ((surface as f64 - t as f64 + two_h - floor) / cell + 0.5 + ROW_SLACK).floor();
+        let lowest_ok = |j: usize| j >= 2 && centre(j) - 3.0 * two_h > floor;
+        if start < 0.0 || !lowest_ok(start as usize) {
+            return fail(
+                field,
+                format!(
+                    "{t} m under the surface ({surface} m) leaves no room for the MIXA and MIXB \
+                     bands (4h = {} m) and a row of grid above the floor ({floor} m)",
+                    2.0 * two_h
+                ),
+            );
+        }
+        let start = start as usize;
+        let rows_fit = ((c.size().y as f64 / cell) + 1e-6).floor() as usize;
+        // Row j + 1 is prescribed too: the top node row is at most rows_fit − 1.
+        let rise = ((t as f64 / cell).round() as usize).max(1);
+        let row = (start + rise).min(rows_fit.saturating_sub(1));
+        if row < start {
+            return fail(
+                field,
+                format!(
+                    "the MAC mesh ({} rows of {cell} m) would be taller than the container",
+                    start + 1
+                ),
+            );
+        }
+        let limit = (centre(row) - two_h) as f32;
+        // The lowest limit leaves the MIXA and MIXB bands above the floor and a fluid row under
+        // the lowest nodes.
+        let room = ((limit as f64 - 2.0 * two_h - floor) / cell - 1e-6)
+            .floor()
+            .max(0.0) as usize;
+        let max_drop = room.min(row.saturating_sub(2));
+        let nx = whole(c.size().x as f64 / cell).unwrap_or(1);
+        let nz = whole(c.size().z as f64 / cell).unwrap_or(1);
+        Ok(Layout {
+            surface,
+            limit,
+            h,
+            cell,
+            origin: c.min.as_dvec3(),
+            dims: [nx, row + 1, nz],
+            row,
+            follow: Some(FollowParams {
+                max_drop: None,
+                ..FollowParams::thin()
+            }),
+            max_drop,
+            thickness: Some(t),
+            start_drop: (row - start).min(max_drop),
         })
     }
 

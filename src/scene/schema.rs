@@ -69,6 +69,12 @@ pub struct MixedParams {
     /// grid (a crater, a deep trough). Without it the limit is `l` everywhere, all run long.
     #[serde(default)]
     pub follow: Option<FollowParams>,
+    /// The thin band, instead of `limit`/`depth` and `[mixed.follow]`: every column's limit
+    /// sits this far under the column's own free surface, metres, and moves with it, up and
+    /// down, in whole MAC cells; the grid runs all the liquid beneath. At least `3h` (the nodes
+    /// `2h` above the limit and `h` under the surface).
+    #[serde(default)]
+    pub thickness: Option<f32>,
 }
 
 /// How the SPH band follows the surface (`[mixed.follow]`). The limit is kept per column of MAC
@@ -107,6 +113,17 @@ impl FollowParams {
     }
     fn default_hold() -> f32 {
         0.05
+    }
+}
+
+impl FollowParams {
+    /// The thin band's rules (`[mixed] thickness`): only `hold` applies, the seconds a column
+    /// must have had a cell of liquid more than `thickness` above its limit before it rises.
+    pub fn thin() -> Self {
+        Self {
+            hold: 0.01,
+            ..Self::default()
+        }
     }
 }
 

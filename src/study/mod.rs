@@ -42,6 +42,8 @@ pub enum Setting {
     Mode(Mode),
     /// The mixed model's SPH/MIXA limit below the initial surface, metres.
     MixedDepth(f32),
+    /// The thin band's thickness under each column's surface (`[mixed] thickness`), metres.
+    Thickness(f32),
     /// The pressure Poisson solver.
     Poisson(PoissonSolver),
     /// The Poisson solver's relative residual tolerance.
@@ -68,6 +70,7 @@ impl Setting {
             Setting::CellSize(_) => "cell_size",
             Setting::Mode(_) => "mode",
             Setting::MixedDepth(_) => "mixed_depth",
+            Setting::Thickness(_) => "thickness",
             Setting::Poisson(_) => "poisson",
             Setting::Tolerance(_) => "tolerance",
             Setting::Cfl(_) => "cfl",
@@ -85,7 +88,7 @@ impl Setting {
             Setting::Cells(n) => format!("{n}"),
             Setting::CellSize(c) => format!("{c}"),
             Setting::Mode(m) => m.name().to_string(),
-            Setting::MixedDepth(d) => format!("{d}"),
+            Setting::MixedDepth(d) | Setting::Thickness(d) => format!("{d}"),
             Setting::Poisson(p) => poisson_name(*p).to_string(),
             Setting::Tolerance(t) => format!("{t:e}"),
             Setting::Cfl(c) => format!("{c}"),
@@ -123,6 +126,13 @@ impl Setting {
                     limit: None,
                     depth: Some(d),
                     follow: spec.mixed.and_then(|m| m.follow),
+                    thickness: None,
+                })
+            }
+            Setting::Thickness(t) => {
+                spec.mixed = Some(crate::scene::MixedParams {
+                    thickness: Some(t),
+                    ..Default::default()
                 })
             }
             Setting::Poisson(p) => spec.mac.poisson = p,

@@ -215,6 +215,8 @@ pub fn studies(quick: bool) -> Vec<Study> {
                     list(&[Mode(SolverMode::Sph), Mode(SolverMode::Mixed)]),
                     list(&[MixedDepth(0.11), MixedDepth(0.12), MixedDepth(0.14)]),
                     list(&[Band(false), Band(true)]),
+                    // The thin band at 3.1h and 4.2h under each column's surface.
+                    list(&[Thickness(0.075), Thickness(0.1)]),
                     list(&[Poisson(PoissonSolver::Sor), Poisson(PoissonSolver::Mgpcg)]),
                     list(&[Tolerance(1e-3), Tolerance(1e-6)]),
                 ],

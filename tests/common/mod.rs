@@ -113,3 +113,40 @@ pub fn positions(w: &World) -> Vec<[u32; 3]> {
         .map(|(_, x)| x.to_array().map(f32::to_bits))
         .collect()
 }
+
+/// Gauges at the centres of a mixed world's columns of MAC cells (`i + nx·k`): the free surface
+/// over each column, measured by the liquid fraction along its centre line, not by the band.
+pub fn column_gauges(world: &World) -> Vec<macsph::gauge::Gauge> {
+    let c = world.coupling().expect("a mixed world");
+    let (nx, nz) = c.band.columns();
+    let l = c.layout();
+    let mut out = Vec::with_capacity(nx * nz);
+    for k in 0..nz {
+        for i in 0..nx {
+            let spec = macsph::scene::GaugeSpec {
+                name: format!("column_{i}_{k}"),
+                x: (l.origin.x + (i as f64 + 0.5) * l.cell) as f32,
+                z: (l.origin.z + (k as f64 + 0.5) * l.cell) as f32,
+            };
+            out.push(macsph::gauge::Gauge::new(
+                &spec,
+                world.boundary(),
+                world.kernel(),
+            ));
+        }
+    }
+    out
+}
+
+/// How far each column's limit lies from `surface − thickness` (limit minus that, metres), with
+/// the surface read by `gauges` ([`column_gauges`]); in column order.
+pub fn thin_band_offsets(world: &World, gauges: &[macsph::gauge::Gauge]) -> Vec<f32> {
+    let c = world.coupling().expect("a mixed world");
+    let t = c.layout().thickness.expect("a thin band");
+    let (nx, _) = c.band.columns();
+    gauges
+        .iter()
+        .enumerate()
+        .map(|(q, g)| c.band.column_limit(q % nx, q / nx) - (world.gauge_height(g) - t))
+        .collect()
+}

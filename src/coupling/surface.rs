@@ -1,0 +1,200 @@
+//! The free surface's height over each column of MAC cells, from the particles, for the thin
+//! band ([`super::band::Band::follow_surface`]).
+//!
+//! `s(i, k) = max { y_j : j in the column's pool } + Δ/2`, with `Δ` the particle spacing, where
+//! the pool is the column's liquid connected to the floor: its cells (the MAC mesh's, extended up
+//! to the container's top), counted from the floor, up to the first that holds fewer than a
+//! quarter of a full cell's particles, and that cell's own particles (the top layer of a surface
+//! inside it). Above that, a gap: a drop before its impact, spray, a raised cube, all SPH.
+//! Obstacles' cells count as full.
+//!
+//! Why the highest particle, not the column's volume: a cell 2.5 spacings wide holds 2 or 3
+//! lattice columns of particles along each axis, so the particles per unit height of a column
+//! vary by up to 2.25× from column to column; the highest particle does not depend on how many
+//! there are. Every particle is counted, markers too (the grid moves them), so the height is
+//! that of all the liquid, whatever its class.
+
+use glam::Vec3;
+
+use crate::mac::{CellKind, MacGrid};
+use crate::scene::layout::Layout;
+
+/// The per-column surface heights and their scratch.
+#[derive(Clone, Debug)]
+pub struct SurfaceHeights {
+    /// Per column (`i + nx·k`, 0-based): the free surface's height, metres.
+    pub heights: Vec<f32>,
+    /// Per cell (`j + rows·column`): particles, and the highest particle's height.
+    count: Vec<u32>,
+    top: Vec<f32>,
+    /// Per cell: an obstacle's (counts as full).
+    solid: Vec<bool>,
+    nx: usize,
+    nz: usize,
+    rows: usize,
+    origin: Vec3,
+    inv_cell: f32,
+    /// A cell with fewer particles than this is a gap.
+    sparse: u32,
+    half_spacing: f32,
+}
+
+impl SurfaceHeights {
+    /// The columns of `layout`'s mesh, up to the container's top `top` (metres); particles of
+    /// spacing `spacing`.
+    pub fn new(layout: &Layout, grid: &MacGrid, top: f32, spacing: f32) -> Self {
+        let [nx, mesh_rows, nz] = layout.dims;
+        let cell = layout.cell as f32;
+        let origin = layout.origin.as_vec3();
+        let rows = (((top - origin.y) / cell).ceil() as usize).max(mesh_rows);
+        let mut solid = vec![false; nx * nz * rows];
+        for k in 0..nz {
+            for i in 0..nx {
+                for j in 0..mesh_rows {
+                    solid[j + rows * (i + nx * k)] =
+                        grid.cell_kind(i + 1, j + 1, k + 1) == CellKind::Solid;
+                }
+            }
+        }
+        let full = (cell / spacing).powi(3);
+        Self {
+            heights: vec![layout.surface; nx * nz],
+            count: vec![0; nx * nz * rows],
+            top: vec![f32::MIN; nx * nz * rows],
+            solid,
+            nx,
+            nz,
+            rows,
+            origin,
+            inv_cell: 1.0 / cell,
+            sparse: ((0.25 * full).round() as u32).max(1),
+            half_spacing: 0.5 * spacing,
+        }
+    }
+
+    /// Measures the heights from the particles at `x`.
+    pub fn measure(&mut self, x: &[Vec3]) {
+        self.count.fill(0);
+        self.top.fill(f32::MIN);
+        let (nx, nz, rows) = (self.nx, self.nz, self.rows);
+        let cellof = |u: f32, n: usize| ((u * self.inv_cell).max(0.0) as usize).min(n - 1);
+        for p in x {
+            let d = *p - self.origin;
+            let c = cellof(d.x, nx) + nx * cellof(d.z, nz);
+            let q = cellof(d.y, rows) + rows * c;
+            self.count[q] += 1;
+            self.top[q] = self.top[q].max(p.y);
+        }
+        for c in 0..nx * nz {
+            let base = rows * c;
+            let mut highest = f32::MIN;
+            for j in 0..rows {
+                let q = base + j;
+                if self.solid[q] {
+                    continue;
+                }
+                highest = highest.max(self.top[q]);
+                if self.count[q] < self.sparse {
+                    break;
+                }
+            }
+            self.heights[c] = if highest == f32::MIN {
+                // A dry column: the surface at the floor.
+                self.origin.y
+            } else {
+                highest + self.half_spacing
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Heights measured without a grid: no obstacle.
+    fn heights(layout: &Layout, top: f32, spacing: f32, x: &[Vec3]) -> Vec<f32> {
+        let [nx, mesh_rows, nz] = layout.dims;
+        let cell = layout.cell as f32;
+        let rows = (((top - layout.origin.y as f32) / cell).ceil() as usize).max(mesh_rows);
+        let full = (cell / spacing).powi(3);
+        let mut s = SurfaceHeights {
+            heights: vec![0.0; nx * nz],
+            count: vec![0; nx * nz * rows],
+            top: vec![f32::MIN; nx * nz * rows],
+            solid: vec![false; nx * nz * rows],
+            nx,
+            nz,
+            rows,
+            origin: layout.origin.as_vec3(),
+            inv_cell: 1.0 / cell,
+            sparse: ((0.25 * full).round() as u32).max(1),
+            half_spacing: 0.5 * spacing,
+        };
+        s.measure(x);
+        s.heights
+    }
+
+    fn layout() -> Layout {
+        Layout {
+            surface: 0.2,
+            limit: 0.1,
+            h: 0.012,
+            cell: 0.025,
+            origin: glam::DVec3::ZERO,
+            dims: [4, 6, 4],
+            row: 5,
+            follow: None,
+            max_drop: 0,
+            thickness: None,
+            start_drop: 0,
+        }
+    }
+
+    /// A lattice of spacing 0.01 m over `[0, 0.1]²` up to `surface(x, z)`, and `extra` points.
+    fn pool(surface: impl Fn(f32, f32) -> f32, extra: &[Vec3]) -> Vec<Vec3> {
+        let mut x = Vec::new();
+        for kz in 0..10 {
+            for kx in 0..10 {
+                let (px, pz) = ((kx as f32 + 0.5) * 0.01, (kz as f32 + 0.5) * 0.01);
+                let mut y = 0.005;
+                while y < surface(px, pz) {
+                    x.push(Vec3::new(px, y, pz));
+                    y += 0.01;
+                }
+            }
+        }
+        x.extend_from_slice(extra);
+        x
+    }
+
+    #[test]
+    fn a_column_reads_its_own_highest_particle_and_not_what_floats_above_a_gap() {
+        let floating = [
+            Vec3::new(0.01, 0.4, 0.01),
+            Vec3::new(0.012, 0.41, 0.012),
+            Vec3::new(0.015, 0.405, 0.01),
+        ];
+        let x = pool(|px, _| if px < 0.05 { 0.15 } else { 0.08 }, &floating);
+        let s = heights(&layout(), 0.5, 0.01, &x);
+        // Columns 0 and 1 along x reach 0.145 + 0.005; 2 and 3 reach 0.075 + 0.005.
+        for k in 0..4 {
+            for i in 0..4 {
+                let want = if i < 2 { 0.15 } else { 0.08 };
+                assert!(
+                    (s[i + 4 * k] - want).abs() < 1e-5,
+                    "column ({i}, {k}): {} against {want}",
+                    s[i + 4 * k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_dry_column_reads_the_floor() {
+        let x = pool(|px, _| if px < 0.05 { 0.1 } else { 0.0 }, &[]);
+        let s = heights(&layout(), 0.5, 0.01, &x);
+        assert_eq!(s[3], 0.0);
+        assert!((s[0] - 0.1).abs() < 1e-5);
+    }
+}
