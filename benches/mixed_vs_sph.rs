@@ -7,7 +7,9 @@
 //! with `MIXED_VS_SPH_SERIES=1` it also prints the gauge series, one row per sample. Where the
 //! scene's band follows the surface (`[mixed.follow]`), a third run, `fixed`, holds the band at
 //! `l` (the paper's model), so both mixed runs are measured against sph under the same load;
-//! `--follow-only` leaves it out.
+//! `--follow-only` leaves it out. A thin band's scene (`[mixed] thickness`, `drop_thin.toml`,
+//! `cubes_thin.toml`) runs as `thin`, with no fixed counterpart. Each mixed run reports its mean
+//! SPH-treated share and the ceiling `N / N_treated` that share puts on its speed-up.
 //!
 //! With `--spread`, one more run, `sph_dt`, is pure SPH again with the Courant factor 10 %
 //! smaller: its distance from `sph` is how far the reference itself moves under a change of
@@ -379,10 +381,12 @@ fn main() {
         for (k, g) in names.iter().enumerate() {
             let (mut worst, mut worst_rel, mut at) = (0.0f32, 0.0f32, 0.0);
             let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            let mut lowest = f32::INFINITY;
             for i in 0..n {
                 let (a, b) = (sph.gauges[i][k], s.gauges[i][k]);
                 lo = lo.min(a);
                 hi = hi.max(a);
+                lowest = lowest.min(b);
                 let d = (a - b).abs();
                 if d > worst {
                     worst = d;
@@ -391,10 +395,11 @@ fn main() {
                 worst_rel = worst_rel.max(d / a.max(1e-6));
             }
             println!(
-                "{name}: gauge {g:<8} sph range [{lo:.4}, {hi:.4}] m; largest |{name} − sph| {:.2} mm at t = {at:.2} s = {:.2} % of the height, {:.1} % of the sph range",
+                "{name}: gauge {g:<8} sph range [{lo:.4}, {hi:.4}] m; largest |{name} − sph| {:.2} mm at t = {at:.2} s = {:.2} % of the height, {:.1} % of the sph range; lowest {lowest:.4} m ({:+.1} mm from sph's: the crater under a drop)",
                 worst * 1e3,
                 worst_rel * 100.0,
-                100.0 * worst / (hi - lo).max(1e-6)
+                100.0 * worst / (hi - lo).max(1e-6),
+                (lowest - lo) * 1e3
             );
         }
         // The surface height field: RMS and largest |mixed − sph| over the lattice and samples.

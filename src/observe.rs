@@ -43,7 +43,7 @@ pub struct RunInfo {
 /// Heights (metres, `y` up) of the mixed model's layer boundaries at one instant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layers {
-    /// SPH/MIXA limit `l`.
+    /// SPH/MIXA limit `l` (the thin band: its columns' mean limit).
     pub sph_mixa: f32,
     /// MIXA/MIXB boundary (`l − 2h`).
     pub mixa_mixb: f32,

@@ -231,6 +231,12 @@ impl World {
         self.coupling.as_ref().map(|c| {
             let mut l = c.layout().layers();
             l.dropped = c.band.dropped();
+            if c.layout().thickness.is_some() && !l.dropped.is_empty() {
+                // The thin band has no one limit: the planes show the columns' mean.
+                let mean = l.dropped.iter().map(|d| d.1).sum::<f32>() / l.dropped.len() as f32;
+                let two_h = 2.0 * c.layout().h;
+                (l.sph_mixa, l.mixa_mixb, l.mixb_mac) = (mean, mean - two_h, mean - 2.0 * two_h);
+            }
             l
         })
     }

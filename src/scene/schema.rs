@@ -118,10 +118,13 @@ impl FollowParams {
 
 impl FollowParams {
     /// The thin band's rules (`[mixed] thickness`): only `hold` applies, the seconds a column
-    /// must have had a cell of liquid more than `thickness` above its limit before it rises.
+    /// must have had a cell of liquid more than `thickness` above its limit before it rises:
+    /// 1 ms, a few steps, so that a flickering reading does not move the band while a column
+    /// may still rise a cell per millisecond (the rising cubes' columns lagged up to three cells
+    /// behind their surface with 10 ms).
     pub fn thin() -> Self {
         Self {
-            hold: 0.01,
+            hold: 0.001,
             ..Self::default()
         }
     }
