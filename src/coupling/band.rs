@@ -242,11 +242,12 @@ impl Band {
     }
 
     /// The thin band (`[mixed] thickness = t`): each column's limit towards `t` under its free
-    /// surface `heights[i + nx·k]` (metres), one cell per call. A column drops a cell as soon as
-    /// its limit lies above `surface − t`, and rises one after its limit has lain more than a
-    /// cell below it for `hold` seconds: the limit stays between `surface − t − cell` and
-    /// `surface − t` while the surface moves less than a cell per step, so the nodes (`2h` above
-    /// the limit) stay at least `t − 2h` under it.
+    /// surface `heights[i + nx·k]` (metres). A column drops as soon as its limit lies above
+    /// `surface − t`, at once to the first cell under it, and rises one cell after its limit has
+    /// lain more than a cell below it for `hold` seconds: the limit stays between
+    /// `surface − t − cell` and `surface − t` while the surface rises less than a cell per
+    /// `hold`, and never above `surface − t`, so the nodes (`2h` above the limit) stay at least
+    /// `t − 2h` under it.
     pub fn follow_surface(&mut self, dt: f32, heights: &[f32]) {
         self.changed.clear();
         let (Some(t), Some(f)) = (self.layout.thickness, self.layout.follow) else {
@@ -259,7 +260,9 @@ impl Band {
             let want = (self.layout.limit - (heights[c] - t)) * self.inv_cell;
             let mut next = m;
             if want > m as f32 && m < max {
-                next = m + 1;
+                // As deep as the surface asks at once: a neck that breaks under a raised blob
+                // drops the surface by several cells in a step.
+                next = want.ceil().min(max as f32) as u8;
                 self.held[c] = 0.0;
             } else if m > 0 && want < m as f32 - 1.0 {
                 self.held[c] += dt;
