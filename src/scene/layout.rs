@@ -220,16 +220,7 @@ impl Layout {
                 ),
             );
         }
-        if cell > 4.0 * h as f64 + 1e-9 {
-            return fail(
-                "mac.cell_size",
-                format!(
-                    "{cell} m is larger than 4h = {} m: the MIXB band would reach into the \
-                     prescribed rows",
-                    4.0 * h
-                ),
-            );
-        }
+        check_cell(cell, h)?;
         // Row j: the lowest whose centre is at least 2h above l, so that a node's kernel holds
         // pure SPH particles only (see the module documentation). A centre that lies 2h above
         // l but for the rounding of `l` and `h` in single precision counts as at least 2h
@@ -265,8 +256,7 @@ impl Layout {
             None => 0,
             Some(f) => follow_drop(f, limit, h, cell, floor, row)?,
         };
-        let nx = whole(c.size().x as f64 / cell).unwrap_or(1);
-        let nz = whole(c.size().z as f64 / cell).unwrap_or(1);
+        let [nx, nz] = columns(&c, cell);
         Ok(Layout {
             surface,
             limit,
@@ -316,16 +306,7 @@ impl Layout {
             );
         }
         let cell = mixed_cell_size(spec)?;
-        if cell > 4.0 * h as f64 + 1e-9 {
-            return fail(
-                "mac.cell_size",
-                format!(
-                    "{cell} m is larger than 4h = {} m: the MIXB band would reach into the \
-                     prescribed rows",
-                    4.0 * h
-                ),
-            );
-        }
+        check_cell(cell, h)?;
         let c = spec.container.aabb();
         let floor = c.min.y as f64;
         let two_h = 2.0 * h as f64;
@@ -358,14 +339,8 @@ impl Layout {
             );
         }
         let limit = (centre(row) - two_h) as f32;
-        // The lowest limit leaves the MIXA and MIXB bands above the floor and a fluid row under
-        // the lowest nodes.
-        let room = ((limit as f64 - 2.0 * two_h - floor) / cell - 1e-6)
-            .floor()
-            .max(0.0) as usize;
-        let max_drop = room.min(row.saturating_sub(2));
-        let nx = whole(c.size().x as f64 / cell).unwrap_or(1);
-        let nz = whole(c.size().z as f64 / cell).unwrap_or(1);
+        let max_drop = deepest_drop(limit, h, cell, floor as f32, row);
+        let [nx, nz] = columns(&c, cell);
         Ok(Layout {
             surface,
             limit,
@@ -430,6 +405,40 @@ impl Layout {
     }
 }
 
+/// The MAC cell must fit in the MIXB band: larger than `4h`, the band would reach into the
+/// prescribed rows.
+fn check_cell(cell: f64, h: f32) -> Result<(), LayoutError> {
+    if cell > 4.0 * h as f64 + 1e-9 {
+        return fail(
+            "mac.cell_size",
+            format!(
+                "{cell} m is larger than 4h = {} m: the MIXB band would reach into the \
+                 prescribed rows",
+                4.0 * h
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// The mesh's columns along x and z (the cell divides both sides, checked before).
+fn columns(c: &crate::geometry::Aabb, cell: f64) -> [usize; 2] {
+    [
+        whole(c.size().x as f64 / cell).unwrap_or(1),
+        whole(c.size().z as f64 / cell).unwrap_or(1),
+    ]
+}
+
+/// How many whole cells a column may drop under the limit `limit` of node row `row`: the lowest
+/// limit must leave the MIXA and MIXB bands above the floor, and the lowest node row at least
+/// one fluid row under it.
+fn deepest_drop(limit: f32, h: f32, cell: f64, floor: f32, row: usize) -> usize {
+    let room = ((limit - 4.0 * h - floor) as f64 / cell - 1e-6)
+        .floor()
+        .max(0.0) as usize;
+    room.min(row.saturating_sub(2))
+}
+
 /// Checks `[mixed.follow]` against the layout and returns how many whole cells a column may
 /// drop.
 fn follow_drop(
@@ -469,12 +478,7 @@ fn follow_drop(
             ),
         );
     }
-    // The lowest limit must leave the MIXA and MIXB bands above the floor, and the lowest node
-    // row at least one fluid row under it.
-    let room = ((limit - 4.0 * h - floor) as f64 / cell - 1e-6)
-        .floor()
-        .max(0.0) as usize;
-    let fit = room.min(row.saturating_sub(2));
+    let fit = deepest_drop(limit, h, cell, floor, row);
     // Without `max_drop`, as far as fits: at a coarse resolution that may be nothing, and the
     // band stays at `l` (`macsph check` says so).
     let Some(max_drop) = f.max_drop else {
