@@ -58,6 +58,8 @@ pub struct Band {
     reach: f32,
     /// Per square of the reach lattice (`a + SUB·nx·b`): the deepest drop within reach.
     reach_drop: Vec<u8>,
+    /// Scratch of the lattice's rebuild: the deepest drop within reach along x alone.
+    along_x: Vec<u8>,
 }
 
 impl Band {
@@ -80,6 +82,7 @@ impl Band {
             origin_z: layout.origin.z as f32,
             reach: 2.0 * layout.h / cell,
             reach_drop: vec![0; SUB * SUB * nx * nz],
+            along_x: vec![0; SUB * nx * nz],
         };
         if start > 0 {
             me.rebuild_reach();
@@ -101,7 +104,7 @@ impl Band {
     fn rebuild_reach(&mut self) {
         let (nx, nz) = (self.nx, self.nz);
         let (ax, az) = (SUB * nx, SUB * nz);
-        let mut along_x = vec![0u8; ax * nz];
+        let mut along_x = std::mem::take(&mut self.along_x);
         for a in 0..ax {
             let (lo, hi) = self.reach_span(a, nx);
             for k in 0..nz {
@@ -116,6 +119,7 @@ impl Band {
                     (lo..=hi).map(|k| along_x[a + ax * k]).max().unwrap_or(0);
             }
         }
+        self.along_x = along_x;
     }
 
     pub fn layout(&self) -> &Layout {

@@ -43,25 +43,31 @@ impl SurfaceHeights {
     /// The columns of `layout`'s mesh, up to the container's top `top` (metres); particles of
     /// spacing `spacing`.
     pub fn new(layout: &Layout, grid: &MacGrid, top: f32, spacing: f32) -> Self {
-        let [nx, mesh_rows, nz] = layout.dims;
-        let cell = layout.cell as f32;
-        let origin = layout.origin.as_vec3();
-        let rows = (((top - origin.y) / cell).ceil() as usize).max(mesh_rows);
-        let mut solid = vec![false; nx * nz * rows];
-        for k in 0..nz {
+        let mut me = Self::unobstructed(layout, top, spacing);
+        let (nx, rows) = (me.nx, me.rows);
+        for k in 0..me.nz {
             for i in 0..nx {
-                for j in 0..mesh_rows {
-                    solid[j + rows * (i + nx * k)] =
+                for j in 0..layout.dims[1] {
+                    me.solid[j + rows * (i + nx * k)] =
                         grid.cell_kind(i + 1, j + 1, k + 1) == CellKind::Solid;
                 }
             }
         }
+        me
+    }
+
+    /// [`SurfaceHeights::new`] without obstacles.
+    fn unobstructed(layout: &Layout, top: f32, spacing: f32) -> Self {
+        let [nx, mesh_rows, nz] = layout.dims;
+        let cell = layout.cell as f32;
+        let origin = layout.origin.as_vec3();
+        let rows = (((top - origin.y) / cell).ceil() as usize).max(mesh_rows);
         let full = (cell / spacing).powi(3);
         Self {
             heights: vec![layout.surface; nx * nz],
             count: vec![0; nx * nz * rows],
             top: vec![f32::MIN; nx * nz * rows],
-            solid,
+            solid: vec![false; nx * nz * rows],
             nx,
             nz,
             rows,
@@ -114,23 +120,7 @@ mod tests {
 
     /// Heights measured without a grid: no obstacle.
     fn heights(layout: &Layout, top: f32, spacing: f32, x: &[Vec3]) -> Vec<f32> {
-        let [nx, mesh_rows, nz] = layout.dims;
-        let cell = layout.cell as f32;
-        let rows = (((top - layout.origin.y as f32) / cell).ceil() as usize).max(mesh_rows);
-        let full = (cell / spacing).powi(3);
-        let mut s = SurfaceHeights {
-            heights: vec![0.0; nx * nz],
-            count: vec![0; nx * nz * rows],
-            top: vec![f32::MIN; nx * nz * rows],
-            solid: vec![false; nx * nz * rows],
-            nx,
-            nz,
-            rows,
-            origin: layout.origin.as_vec3(),
-            inv_cell: 1.0 / cell,
-            sparse: ((0.25 * full).round() as u32).max(1),
-            half_spacing: 0.5 * spacing,
-        };
+        let mut s = SurfaceHeights::unobstructed(layout, top, spacing);
         s.measure(x);
         s.heights
     }
