@@ -28,6 +28,10 @@
 //! few parts in ten million of 1 it draws another realization of a chaotic flow from the same
 //! model, for both sides at once: a jet's tip or a splash compared sample by sample is one draw.
 //!
+//! `--thickness T1,T2,…` adds one thin-band run per thickness, `thin_T` (`[mixed] thickness = T`
+//! m in place of the scene's `[mixed]` table), all beside the same pure-SPH run: what a thinner
+//! band buys in speed and costs in accuracy, under one machine load.
+//!
 //! With `--apart`, one more run, `apart`, is the first mixed run with its grid step and its
 //! neighbour pass one after the other instead of side by side (the same results, bit for bit):
 //! what running them together gains, and each of the two stages timed alone.
@@ -36,7 +40,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use macsph::gauge::Gauge;
-use macsph::scene::{GaugeSpec, Mode, Scene, ViscositySpec};
+use macsph::scene::{GaugeSpec, MixedParams, Mode, Scene, ViscositySpec};
 use macsph::world::World;
 
 /// Steps per turn.
@@ -81,6 +85,9 @@ struct Variant {
     sound: Option<f32>,
     /// The grid step beside the far share of the neighbour pass (off: `--apart`).
     beside: bool,
+    /// A thin band this many metres thick instead of the scene's `[mixed]` table
+    /// (`--thickness`).
+    thickness: Option<f32>,
 }
 
 impl Side {
@@ -96,6 +103,12 @@ impl Side {
             {
                 *alpha *= old / c;
             }
+        }
+        if let Some(t) = var.thickness {
+            scene.spec.mixed = Some(MixedParams {
+                thickness: Some(t),
+                ..Default::default()
+            });
         }
         if var.fixed_band {
             if let Some(m) = scene.spec.mixed.as_mut() {
@@ -177,9 +190,10 @@ impl Side {
 fn main() {
     let all: Vec<String> = std::env::args().skip(1).collect();
     // The flags that take a positive number after them.
-    const VALUED: [(&str, &str); 2] = [
+    const VALUED: [(&str, &str); 3] = [
         ("--sound", "a speed of sound in m/s"),
         ("--cfl-scale", "a factor on the Courant number"),
+        ("--thickness", "thin-band thicknesses in m, comma-separated"),
     ];
     let value = |flag: &str| -> Option<f32> {
         let what = VALUED
@@ -195,6 +209,23 @@ fn main() {
     };
     let sound = value("--sound");
     let cfl_scale = value("--cfl-scale").unwrap_or(1.0);
+    let thicknesses: Vec<f32> = all
+        .iter()
+        .position(|a| a == "--thickness")
+        .map(|at| {
+            let list = all.get(at + 1).map_or("", String::as_str);
+            list.split(',')
+                .map(|t| {
+                    t.parse()
+                        .ok()
+                        .filter(|t: &f32| t.is_finite() && *t > 0.0)
+                        .unwrap_or_else(|| {
+                            panic!("--thickness takes thicknesses in m, comma-separated: {list:?}")
+                        })
+                })
+                .collect()
+        })
+        .unwrap_or_default();
     let args: Vec<String> = all
         .iter()
         .enumerate()
@@ -217,14 +248,15 @@ fn main() {
         cfl_scale,
         sound,
         beside: true,
+        thickness: None,
     };
     let mixed = Variant {
         mode: Mode::Mixed,
         ..sph
     };
-    let mut sides = vec![
-        ("sph", Side::new(&path, sph)),
-        ("mixed", Side::new(&path, mixed)),
+    let mut sides: Vec<(String, Side)> = vec![
+        ("sph".into(), Side::new(&path, sph)),
+        ("mixed".into(), Side::new(&path, mixed)),
     ];
     let follows = sides[1]
         .1
@@ -238,10 +270,10 @@ fn main() {
         .coupling()
         .is_some_and(|c| c.layout().thickness.is_some());
     if follows {
-        sides[1].0 = if thin { "thin" } else { "follow" };
+        sides[1].0 = if thin { "thin" } else { "follow" }.into();
         if !follow_only && !thin {
             sides.push((
-                "fixed",
+                "fixed".into(),
                 Side::new(
                     &path,
                     Variant {
@@ -254,7 +286,7 @@ fn main() {
     }
     if std::env::args().any(|a| a == "--apart") {
         sides.push((
-            "apart",
+            "apart".into(),
             Side::new(
                 &path,
                 Variant {
@@ -266,7 +298,7 @@ fn main() {
     }
     if std::env::args().any(|a| a == "--spread") {
         sides.push((
-            "sph_dt",
+            "sph_dt".into(),
             Side::new(
                 &path,
                 Variant {
@@ -279,7 +311,7 @@ fn main() {
     // One part in two million: a change at the level of rounding, no change of model at all.
     if std::env::args().any(|a| a == "--nudge") {
         sides.push((
-            "sph_nudge",
+            "sph_nudge".into(),
             Side::new(
                 &path,
                 Variant {
@@ -288,6 +320,13 @@ fn main() {
                 },
             ),
         ));
+    }
+    for &t in &thicknesses {
+        let var = Variant {
+            thickness: Some(t),
+            ..mixed
+        };
+        sides.push((format!("thin_{t}"), Side::new(&path, var)));
     }
     let counts = sides[1].1.world.class_counts();
     println!(
@@ -311,12 +350,12 @@ fn main() {
         }
     }
     println!(
-        "{:<6} {:>8} {:>10} {:>12} {:>14} {:>12} {:>10}",
+        "{:<10} {:>8} {:>10} {:>12} {:>14} {:>12} {:>10}",
         "mode", "steps", "wall s", "ms/step", "wall s/sim s", "treated avg", "max"
     );
     for (name, s) in &sides {
         println!(
-            "{name:<6} {:>8} {:>10.2} {:>12.2} {:>14.2} {:>12.0} {:>10}",
+            "{name:<10} {:>8} {:>10.2} {:>12.2} {:>14.2} {:>12.0} {:>10}",
             s.steps,
             s.wall,
             s.wall * 1e3 / s.steps as f64,
