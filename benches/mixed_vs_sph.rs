@@ -189,7 +189,7 @@ impl Side {
 
 fn main() {
     let all: Vec<String> = std::env::args().skip(1).collect();
-    // The flags that take a positive number after them.
+    // The flags that take a value after them: a positive number, or for `--thickness` a list.
     const VALUED: [(&str, &str); 3] = [
         ("--sound", "a speed of sound in m/s"),
         ("--cfl-scale", "a factor on the Courant number"),
