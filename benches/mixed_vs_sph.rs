@@ -32,6 +32,11 @@
 //! m in place of the scene's `[mixed]` table), all beside the same pure-SPH run: what a thinner
 //! band buys in speed and costs in accuracy, under one machine load.
 //!
+//! `--cells C1,C2,…` adds one run of the scene's band per MAC cell edge, `cells_C` (`[mac]
+//! cell_size = C` m): how the grid's and the coupling's shares of the step grow with the number
+//! of MAC cells. Every mixed run reports its mesh, its mean fluid cells, the grid's time and the
+//! coupling stages' time a step.
+//!
 //! With `--apart`, one more run, `apart`, is the first mixed run with its grid step and its
 //! neighbour pass one after the other instead of side by side (the same results, bit for bit):
 //! what running them together gains, and each of the two stages timed alone.
@@ -40,7 +45,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use macsph::gauge::Gauge;
+use macsph::mac::{CellKind, MacGrid};
 use macsph::scene::{GaugeSpec, MixedParams, Mode, Scene, ViscositySpec};
+use macsph::stage::Stage;
 use macsph::world::World;
 
 /// Steps per turn.
@@ -71,6 +78,8 @@ struct Side {
     treated_max: usize,
     /// The most columns the band had dropped below `l` in one step.
     dropped_max: usize,
+    /// The grid's fluid cells summed over steps.
+    fluid_cells: f64,
 }
 
 /// How one side's scene differs from the scene file.
@@ -88,6 +97,8 @@ struct Variant {
     /// A thin band this many metres thick instead of the scene's `[mixed]` table
     /// (`--thickness`).
     thickness: Option<f32>,
+    /// The MAC cell edge, metres, instead of the scene's (`--cells`).
+    cell: Option<f64>,
 }
 
 impl Side {
@@ -109,6 +120,9 @@ impl Side {
                 thickness: Some(t),
                 ..Default::default()
             });
+        }
+        if let Some(c) = var.cell {
+            scene.spec.mac.cell_size = Some(c);
         }
         if var.fixed_band {
             if let Some(m) = scene.spec.mixed.as_mut() {
@@ -147,6 +161,7 @@ impl Side {
             treated: 0.0,
             treated_max: 0,
             dropped_max: 0,
+            fluid_cells: 0.0,
         }
     }
 
@@ -164,6 +179,9 @@ impl Side {
             self.treated_max = self.treated_max.max(counts[0] + counts[1]);
             if let Some(c) = self.world.coupling() {
                 self.dropped_max = self.dropped_max.max(c.band.dropped_columns());
+            }
+            if let Some(g) = self.world.mac_grid() {
+                self.fluid_cells += fluid_cells(g) as f64;
             }
             for (acc, ms) in self.stage_ms.iter_mut().zip(self.world.stage_ms()) {
                 *acc += ms;
@@ -189,17 +207,22 @@ impl Side {
 
 fn main() {
     let all: Vec<String> = std::env::args().skip(1).collect();
-    // The flags that take a value after them: a positive number, or for `--thickness` a list.
-    const VALUED: [(&str, &str); 3] = [
+    // The flags that take a value after them: a positive number, or for `--thickness` and
+    // `--cells` a list.
+    const VALUED: [(&str, &str); 4] = [
         ("--sound", "a speed of sound in m/s"),
         ("--cfl-scale", "a factor on the Courant number"),
         ("--thickness", "thin-band thicknesses in m, comma-separated"),
+        ("--cells", "MAC cell edges in m, comma-separated"),
     ];
-    let value = |flag: &str| -> Option<f32> {
-        let what = VALUED
+    let what = |flag: &str| {
+        VALUED
             .iter()
             .find(|(f, _)| *f == flag)
-            .map_or("", |(_, w)| w);
+            .map_or("", |(_, w)| w)
+    };
+    let value = |flag: &str| -> Option<f32> {
+        let what = what(flag);
         all.iter().position(|a| a == flag).map(|at| {
             all.get(at + 1)
                 .and_then(|c| c.parse().ok())
@@ -209,23 +232,24 @@ fn main() {
     };
     let sound = value("--sound");
     let cfl_scale = value("--cfl-scale").unwrap_or(1.0);
-    let thicknesses: Vec<f32> = all
-        .iter()
-        .position(|a| a == "--thickness")
-        .map(|at| {
-            let list = all.get(at + 1).map_or("", String::as_str);
-            list.split(',')
-                .map(|t| {
-                    t.parse()
-                        .ok()
-                        .filter(|t: &f32| t.is_finite() && *t > 0.0)
-                        .unwrap_or_else(|| {
-                            panic!("--thickness takes thicknesses in m, comma-separated: {list:?}")
-                        })
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    // A flag's comma-separated list of positive numbers (empty without the flag).
+    let list = |flag: &str| -> Vec<f64> {
+        let Some(at) = all.iter().position(|a| a == flag) else {
+            return Vec::new();
+        };
+        let what = what(flag);
+        let text = all.get(at + 1).map_or("", String::as_str);
+        text.split(',')
+            .map(|t| {
+                t.parse()
+                    .ok()
+                    .filter(|t: &f64| t.is_finite() && *t > 0.0)
+                    .unwrap_or_else(|| panic!("{flag} takes {what}: {text:?}"))
+            })
+            .collect()
+    };
+    let thicknesses = list("--thickness");
+    let cells = list("--cells");
     let args: Vec<String> = all
         .iter()
         .enumerate()
@@ -249,6 +273,7 @@ fn main() {
         sound,
         beside: true,
         thickness: None,
+        cell: None,
     };
     let mixed = Variant {
         mode: Mode::Mixed,
@@ -323,10 +348,17 @@ fn main() {
     }
     for &t in &thicknesses {
         let var = Variant {
-            thickness: Some(t),
+            thickness: Some(t as f32),
             ..mixed
         };
         sides.push((format!("thin_{t}"), Side::new(&path, var)));
+    }
+    for &c in &cells {
+        let var = Variant {
+            cell: Some(c),
+            ..mixed
+        };
+        sides.push((format!("cells_{c}"), Side::new(&path, var)));
     }
     let counts = sides[1].1.world.class_counts();
     println!(
@@ -395,6 +427,35 @@ fn main() {
                 s.grid[3] / s.steps as f64
             );
         }
+    }
+    // The grid and the coupling against the step, per mixed run. The grid runs on its own
+    // thread beside the pass, so its share is of the machine's work, not of the wall time.
+    for (name, s) in &sides[1..] {
+        let Some(g) = s.world.mac_grid() else {
+            continue;
+        };
+        let steps = s.steps.max(1) as f64;
+        let step_ms = s.wall * 1e3 / steps;
+        let grid_ms = (s.grid[0] + s.grid[1] + s.grid[2]) * 1e3 / steps;
+        let coupling_ms: f64 = s
+            .world
+            .plan()
+            .stages
+            .iter()
+            .zip(&s.stage_ms)
+            .filter(|(info, _)| is_coupling(info.stage))
+            .map(|(_, ms)| ms / steps)
+            .sum();
+        let [nx, ny, nz] = g.dims();
+        println!(
+            "{name}: grid {nx}×{ny}×{nz} = {} cells of {:.4} m, {:.0} fluid on average; grid {grid_ms:.2} ms a step ({:.1} % of the step, {:.1} Poisson iterations), coupling stages {coupling_ms:.2} ms ({:.1} %)",
+            nx * ny * nz,
+            g.cell_size(),
+            s.fluid_cells / steps,
+            100.0 * grid_ms / step_ms,
+            s.grid[3] / steps,
+            100.0 * coupling_ms / step_ms,
+        );
     }
     let n = sides.iter().map(|(_, s)| s.gauges.len()).min().unwrap_or(0);
     let names: Vec<&str> = sph.world.gauges().iter().map(|g| g.name.as_str()).collect();
@@ -465,4 +526,34 @@ fn main() {
             worst * 1e3
         );
     }
+}
+
+/// The grid's fluid cells.
+fn fluid_cells(g: &MacGrid) -> usize {
+    let [nx, ny, nz] = g.dims();
+    let mut n = 0;
+    for k in 1..=nz {
+        for j in 1..=ny {
+            for i in 1..=nx {
+                n += usize::from(g.cell_kind(i, j, k) == CellKind::Fluid);
+            }
+        }
+    }
+    n
+}
+
+/// The stages that couple the grid and the particles (the band, the classes, both directions
+/// of eq. 9–11, the markers). The nodes' stage holds the neighbour pass's gather too, which pure
+/// SPH counts in its `sph_forces`.
+fn is_coupling(stage: Stage) -> bool {
+    matches!(
+        stage,
+        Stage::Band
+            | Stage::Classify
+            | Stage::Nodes
+            | Stage::MixbFromGrid
+            | Stage::MixaBlend
+            | Stage::Markers
+            | Stage::MixPressureDensity
+    )
 }
