@@ -5,7 +5,6 @@
 //! The mixed model's interface limit is not among them: the coupling fixes it for the run
 //! (every particle keeps its class band and mass, see [`crate::coupling`]).
 
-use crate::coupling;
 use crate::effects::ArtificialViscosity;
 use crate::scene::{Mode, ViscositySpec};
 use crate::world::World;
@@ -13,8 +12,8 @@ use crate::world::World;
 /// A parameter that can change during a run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Param {
-    /// `effects.viscosity.alpha`: artificial viscosity `α`, dimensionless, in [0, 1]. In mixed
-    /// runs the grid's viscosity follows it ([`crate::coupling::grid_viscosity`]).
+    /// `effects.viscosity.alpha`: artificial viscosity `α`, dimensionless, in [0, 1] (the SPH
+    /// particles'; a mixed run's grid keeps the liquid's own viscosity).
     Viscosity,
     /// `effects.wall_friction.alpha`: `α` against the walls, in [0, 1].
     WallFriction,
@@ -121,9 +120,6 @@ impl World {
             Param::Viscosity => {
                 spec.effects.viscosity = Some(ViscositySpec::Artificial { alpha: value });
                 self.effects.viscosity = Some(ArtificialViscosity::new(value, c0, h));
-                if let (Some(mac), Some(_)) = (self.mac.as_mut(), self.coupling.as_ref()) {
-                    mac.grid.nu = coupling::grid_viscosity(spec);
-                }
             }
             Param::WallFriction => {
                 if let Some(f) = spec.effects.wall_friction.as_mut() {

@@ -220,59 +220,79 @@ fn coarse_thin(name: &str) -> World {
     })
 }
 
-/// Every `every` seconds, how far each column's limit lies from the band's own reading of its
-/// surface less the thickness ([`macsph::coupling::surface`]), at the columns whose limit is
-/// their own: not held down by a neighbour one cell deeper (no column may be more than a cell
-/// above a neighbour, so round a crater's steep walls the band is thicker), nor at either end
-/// of the mesh (a crest above its top is simply SPH; the limit cannot go under its lowest row);
-/// and the largest offset over every column but those at the lowest row (how much thinner than
-/// the thickness the band ever was). Against an independent gauge, see `tests/standing_wave.rs`.
+/// How far each column's limit lies from the band's own reading of its surface less the
+/// thickness ([`macsph::coupling::surface`]), at every step. At the columns whose limit is their
+/// own (not held down by a neighbour one cell deeper: no column may be more than a cell above a
+/// neighbour, so round a crater's steep walls the band is thicker; nor at either end of the
+/// mesh: a crest above its top is simply SPH, the limit cannot go under its lowest row): how
+/// long a column lay more than a cell under its surface less the thickness without rising. The
+/// band's rule rises such a column a cell once it has lain there for the hold; the reading can
+/// jump by more than a cell in one step (a cell above the pool's top passing a quarter of its
+/// particles), so a column may lag by more than a cell, but never for longer than the hold.
+/// Over every column but those at the lowest row: the largest offset (how much thinner than the
+/// thickness the band ever was). Against an independent gauge, see `tests/standing_wave.rs`.
 struct Riding {
-    every: f64,
-    next: f64,
     /// The checks of the columns' own limits end at this time, seconds.
     until: f64,
-    /// Over the columns checked: the lowest and highest offset, metres, and how many.
+    /// Per column: its drop at the last step, and how long it has lain more than a cell under
+    /// its surface less the thickness at that drop, seconds.
+    last_drop: Vec<usize>,
+    lagged: Vec<f64>,
+    /// Over the columns checked: the lowest and highest offset, metres, how many column-steps,
+    /// and the longest lag without a rise, seconds.
     lo: f32,
     hi: f32,
     checked: usize,
+    longest_lag: f64,
     /// Over all columns above the lowest row: the highest offset, metres.
     hi_all: f32,
-    /// The MAC cell, metres.
+    /// The MAC cell, metres; the band's hold, seconds; the longest step, seconds.
     cell: f32,
+    hold: f64,
+    dt_max: f64,
+    time: f64,
 }
 
 impl Riding {
-    fn new(every: f64, until: f64) -> Self {
+    fn new(until: f64) -> Self {
         Self {
-            every,
-            next: 0.0,
             until,
+            last_drop: Vec::new(),
+            lagged: Vec::new(),
             lo: 0.0,
             hi: 0.0,
             checked: 0,
+            longest_lag: 0.0,
             hi_all: f32::MIN,
             cell: 0.0,
+            hold: 0.0,
+            dt_max: 0.0,
+            time: 0.0,
         }
     }
 
     fn watch(&mut self, w: &World) {
-        if w.time() < self.next {
-            return;
-        }
-        self.next += self.every;
+        let dt = w.time() - self.time;
+        self.time = w.time();
+        self.dt_max = self.dt_max.max(dt);
         let c = w.coupling().unwrap();
         let (nx, nz) = c.band.columns();
         self.cell = c.layout().cell as f32;
+        self.hold = c.layout().follow.unwrap().hold as f64;
         let t = c.layout().thickness.unwrap();
         let surface = &c.surface.as_ref().unwrap().heights;
         let max_drop = c.layout().max_drop;
+        self.last_drop.resize(nx * nz, usize::MAX);
+        self.lagged.resize(nx * nz, 0.0);
         for k in 0..nz {
             for i in 0..nx {
                 let q = i + nx * k;
                 let m = c.band.drop_of(i, k);
                 let off = c.band.column_limit(i, k) - (surface[q] - t);
+                let moved = m != self.last_drop[q];
+                self.last_drop[q] = m;
                 if m == max_drop {
+                    self.lagged[q] = 0.0;
                     continue;
                 }
                 self.hi_all = self.hi_all.max(off);
@@ -287,24 +307,37 @@ impl Riding {
                     self.lo = self.lo.min(off);
                     self.hi = self.hi.max(off);
                     self.checked += 1;
+                    self.lagged[q] = if off < -self.cell && !moved {
+                        self.lagged[q] + dt
+                    } else {
+                        0.0
+                    };
+                    self.longest_lag = self.longest_lag.max(self.lagged[q]);
+                } else {
+                    self.lagged[q] = 0.0;
                 }
             }
         }
     }
 
     /// Prints what was seen; checks that the band was never a cell thinner than its thickness
-    /// (over the lowest row) and, with `own`, that every column whose limit is its own stayed
-    /// within a cell of its surface less the thickness.
+    /// (over the lowest row) and, with `own`, that no column whose limit is its own lay more
+    /// than a cell under its surface less the thickness for longer than the hold (and a step)
+    /// without rising.
     fn assert_riding(&self, what: &str, own: bool) {
         let cell = self.cell;
         println!(
-            "{what}: limit − (surface − thickness) over {} column samples from {:.1} to {:.1} \
-             mm, over all columns at most {:.1} mm (a cell: {:.0} mm)",
+            "{what}: limit − (surface − thickness) over {} column-steps from {:.1} to {:.1} mm, \
+             over all columns at most {:.1} mm (a cell: {:.0} mm); the longest lag more than a \
+             cell under without rising {:.2} ms (the hold {:.2} ms, the longest step {:.3} ms)",
             self.checked,
             1e3 * self.lo,
             1e3 * self.hi,
             1e3 * self.hi_all,
-            1e3 * cell
+            1e3 * cell,
+            1e3 * self.longest_lag,
+            1e3 * self.hold,
+            1e3 * self.dt_max
         );
         assert!(
             self.hi_all <= cell,
@@ -314,13 +347,19 @@ impl Riding {
         if !own {
             return;
         }
-        assert!(self.checked > 1000, "{} column samples", self.checked);
+        assert!(self.checked > 1000, "{} column-steps", self.checked);
         assert!(
-            self.lo >= -cell && self.hi <= cell,
-            "{what}: a column's limit strays more than a cell from its surface less the \
-             thickness: {} to {} m",
-            self.lo,
+            self.hi <= cell,
+            "{what}: a column's limit came more than a cell over its surface less the thickness: \
+             {} m",
             self.hi
+        );
+        assert!(
+            self.longest_lag <= self.hold + self.dt_max,
+            "{what}: a column lay more than a cell under its surface less the thickness for {} s \
+             without rising (the hold: {} s)",
+            self.longest_lag,
+            self.hold
         );
     }
 }
@@ -330,7 +369,7 @@ impl Riding {
 #[test]
 fn drop_runs_with_the_thin_band_never_thinner_than_its_thickness() {
     let world = coarse_thin("drop_thin.toml");
-    let mut riding = Riding::new(0.02, 2.0);
+    let mut riding = Riding::new(2.0);
     let out = run_watched(world, 2.0, |w| riding.watch(w));
     assert!(
         out.transitions > 100,
@@ -342,12 +381,13 @@ fn drop_runs_with_the_thin_band_never_thinner_than_its_thickness() {
 
 /// The cubes with the thin band, coarsened (see the module), 2 s: the same checks; the band
 /// never thinner than its thickness by a cell; and while the cubes rise and are held (to
-/// 0.65 s), every column whose limit is its own within a cell of its surface less the
-/// thickness, round the holes they leave.
+/// 0.65 s), every column whose limit is its own never more than a cell over its surface less
+/// the thickness, nor more than a cell under it for longer than the band's hold, round the holes
+/// they leave.
 #[test]
 fn cubes_run_with_the_thin_band_riding_the_holes_the_rising_cubes_leave() {
     let world = coarse_thin("cubes_thin.toml");
-    let mut riding = Riding::new(0.02, 0.65);
+    let mut riding = Riding::new(0.65);
     let out = run_watched(world, 2.0, |w| riding.watch(w));
     assert!(
         out.transitions > 100,

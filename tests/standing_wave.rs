@@ -227,11 +227,6 @@ fn the_coupling_keeps_the_pure_sph_period_at_40_per_depth_and_closer_than_at_20(
 }
 
 #[test]
-#[ignore = "open limitation of the coupling: at 20 particles per depth the mixed period moves \
-            from pure SPH's (0.7440 s) by +1.04 %, +1.24 %, -0.25 %, -1.03 % with the \
-            interface at 0.3, 0.4, 0.55, 0.7 of the depth, and by -1.03 % to +1.24 % over 17 \
-            depths from 0.3 to 0.7, as the layout puts the limit against the grid's rows \
-            (docs/accuracy.md); at 40 per depth the shift keeps the bar at every depth"]
 fn the_coupling_keeps_the_pure_sph_period_at_20_per_depth() {
     let worst = compare("20 per depth", pure_sph_fine(), mixed_fine());
     eprintln!("largest period shift: {:.2} %", 100.0 * worst);

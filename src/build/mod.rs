@@ -126,9 +126,9 @@ impl GridParts<'_> {
                         e.message
                     ))
                 })?;
-                // The bulk is the same liquid as the band: the grid diffuses at least as much as
-                // the SPH particles' artificial viscosity does.
-                let nu = coupling::grid_viscosity(spec);
+                // The liquid's own viscosity (the particles' artificial one is the SPH scheme's:
+                // see `coupling`).
+                let nu = spec.fluid.viscosity as f64;
                 // The grid's walls are the particles' (free-slip) unless the scene says otherwise.
                 let mut params = spec.mac.clone();
                 params.wall.get_or_insert(crate::mac::WallKind::FreeSlip);

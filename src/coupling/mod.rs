@@ -34,10 +34,12 @@
 //! - MIXA density follows the continuity equation like SPH, its pressure eq. 6;
 //! - the SPH step is `dt` of the SPH particles (acoustic limit); the grid takes the same `dt`,
 //!   in substeps only when its own stability limit is smaller;
-//! - the grid's kinematic viscosity is the larger of `fluid.viscosity` and the effective viscosity
-//!   of the SPH particles' artificial viscosity, `α·h·c0/10` ([`grid_viscosity`]): the bulk is the
-//!   same liquid as the band, and with water's 10⁻⁶ m²/s the grid's waves were visibly less damped
-//!   than the pure-SPH run's (surface gauges up to 13 mm apart on the coarse drop after 0.7 s);
+//! - the grid's kinematic viscosity is the liquid's own, `fluid.viscosity`. The particles'
+//!   artificial viscosity stabilises the SPH scheme; its effective viscosity `α·h·c0/10` on the
+//!   grid as well made the grid's top fluid rows diffuse towards the interface's velocity (a cell
+//!   in `Δy²/ν` ≈ 0.7 s, a wave period, at 20 particles per depth) and moved a standing wave's
+//!   period by up to 1.24 % from pure SPH's; with the liquid's own, at most 0.92 %
+//!   (docs/accuracy.md);
 
 pub mod band;
 pub mod classes;
@@ -52,22 +54,6 @@ pub use crate::scene::layout::{initial_surface, mixed_cell_size, Layout, LayoutE
 use glam::{DVec3, Vec3};
 
 use crate::mac::{MacGrid, MacStepStats};
-use crate::scene::{SceneSpec, ViscositySpec};
-
-/// The MAC grid's kinematic viscosity in a mixed run, m²/s: the larger of `fluid.viscosity` and
-/// `α·h·c0/10`, the effective viscosity of Monaghan's artificial viscosity in 3D, when the scene
-/// declares it. XSPH smoothing has no fixed viscosity (it damps a fraction per step), so it adds
-/// none.
-pub fn grid_viscosity(spec: &SceneSpec) -> f64 {
-    let nu = spec.fluid.viscosity as f64;
-    match spec.effects.viscosity {
-        Some(ViscositySpec::Artificial { alpha }) => {
-            let sph = alpha as f64 * spec.particles.h() as f64 * spec.fluid.c0() as f64 / 10.0;
-            nu.max(sph)
-        }
-        Some(ViscositySpec::Xsph { .. }) | None => nu,
-    }
-}
 
 /// The MAC grid of a `mac` or `mixed` run and what its last step did.
 #[derive(Debug)]
