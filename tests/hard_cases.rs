@@ -276,14 +276,14 @@ fn splash_carries_sph_particles_deep_below_the_interface_in_mixed_mode() {
 }
 
 #[test]
-#[ignore = "open limitation of the mixed model: the crater passes the grid's nodes (0.275 m) by \
-            t = 0.04 s and the grid, full of liquid below 0.25 m, is driven only through its \
-            interface faces there; its upward flow along the walls is half pure SPH's at 0.2 m \
-            and a fifth at 0.1 m, and it lifts the MAC markers from below 0.114 m to 0.132 m, \
-            not into MIXA (0.162 m); pure SPH lifts 23 of them above 0.162 m at this c0 = 100 \
-            m/s, 10 at 400 m/s, where the mixed crater is as deep as pure SPH's and lifts none; \
-            a thin band of 0.075 to 0.125 m, whose grid top follows the crater, lifts none \
-            either (docs/accuracy.md, the violent splash)"]
+#[ignore = "open, and without a trustworthy reference: the mixed model lifts the MAC markers \
+            from below 0.114 m to 0.132 m, not into MIXA (0.162 m); pure SPH lifts 23 of them \
+            above 0.162 m, but at 0.04 s, before the drop's liquid passes 0.25 m, its flow \
+            below that plane is 3 to 6 times the irrotational flow its own velocities there \
+            allow, and the grid's is that flow; after 0.04 s the crater passes the grid's \
+            nodes and the fixed band's grid holds liquid where the crater is; a thin band, a \
+            finer cell or c0 = 400 m/s lifts at most one; an independent DFSPH run could not \
+            start from a settled pool (docs/accuracy.md, the violent splash)"]
 fn splash_carries_mac_markers_up_through_the_interface_in_mixed_mode() {
     let (_, highest_marker, mixa_mixb) = mixed_splash();
     assert!(
