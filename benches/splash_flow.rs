@@ -6,23 +6,31 @@
 //! lowest particle), the deep liquid's highest point (the particles that start below the
 //! scene's MIXB/MAC boundary) and the most of them above its MIXA/MIXB boundary at once.
 //!
-//! At `--at T` (default 0.04 s, before the drop's liquid passes 0.25 m) it also reports the mean
-//! vertical velocity in four columns `L/6` square (corner, mid-edge, between the two, centre,
-//! each averaged over the square's four or eight symmetric copies) at five heights, and the
-//! irrotational flow those velocities at a plane (`--plane Y`, one of the heights, default
-//! 0.25 m) drive below it. The liquid under the plane has
-//! been at rest and untouched, so in an inviscid, incompressible flow it is irrotational and
-//! the vertical velocity across the plane alone fixes its velocity: the bench fits the four
-//! columns' velocities at the plane to the square's three lowest modes of the drop's symmetry,
-//! `cos(mπx/L)·cos(nπz/L)` with `(m, n)` = (2, 0) + (0, 2), (2, 2), (4, 0) + (0, 4), and carries
-//! each down by `sinh(k·y)/sinh(k·Y)`, `k = (π/L)·√(m² + n²)`.
+//! At `--at T` (default 0.04 s) it also reports the mean vertical velocity in four columns
+//! `L/6` square (corner, mid-edge, between the two, centre, each over its four or eight
+//! symmetric copies) at four heights, beside the irrotational flow that the vertical velocity
+//! across a plane (`--plane Y`, default 0.225 m, under the drop's liquid at 0.04 s) drives below
+//! it, averaged over the same particles. Why that flow: in an inviscid, incompressible liquid
+//! started from rest, liquid that no vorticity has reached stays irrotational (Kelvin's
+//! circulation theorem), and in the region between the plane, the side walls and the floor its
+//! potential is fixed by the normal velocity across the plane (the Neumann problem's
+//! uniqueness; Lamb, *Hydrodynamics*, §§ 17–41). On the square box of side `L` with its floor
+//! at `y = 0` that potential is `Σ A_mn·cos(mπx/L)·cos(nπz/L)·cosh(k·y)/(k·sinh(k·Y))`,
+//! `k = (π/L)·√(m² + n²)`, so the vertical velocity is
+//! `v(x, y, z) = Σ A_mn·cos(mπx/L)·cos(nπz/L)·sinh(k·y)/sinh(k·Y)`. The bench takes the `A_mn`
+//! (`m`, `n` even up to `MODE_MAX`, the drop's symmetry; not `(0, 0)`, which carries no flux
+//! into a closed incompressible region) by least squares over every particle within `SLAB` of
+//! the plane, and prints the fit's residual beside the plane's own RMS velocity: what the modes
+//! leave out. Particle velocities are used in both modes; a MAC marker's is up to
+//! `MARKER_CADENCE` steps old (well under a millisecond here).
 //!
 //! `cargo bench --bench splash_flow -- [SCENE] [--only sph|mixed] [--sound C] [--alpha A]
-//! [--cells C] [--thickness T] [--follow] [--at T] [--plane Y]`: `--sound` sets the speed of sound (m/s)
-//! and leaves `α` as it is, so the artificial viscosity `α·h·c0/10` grows with it; `--alpha` sets
-//! `α`; `--cells` the MAC cell edge (m); `--thickness` a thin band (m) in place of the scene's
-//! `[mixed]` limit; `--follow` adds `[mixed.follow]` with its defaults. The scene's own run
-//! takes about a minute on 2 cores in each mode, four times that at `--sound 400`.
+//! [--cells C] [--thickness T] [--follow] [--at T] [--plane Y]`: `--sound` sets the speed of
+//! sound (m/s, the Tait `P0` following it) and leaves `α` as it is, so the artificial viscosity
+//! `α·h·c0/10` grows with it; `--alpha` sets `α`; `--cells` the MAC cell edge (m); `--thickness`
+//! a thin band (m) in place of the scene's whole `[mixed]` table; `--follow` adds
+//! `[mixed.follow]` with its defaults. The scene's own run takes about a minute on 2 cores in
+//! each mode, four times that at `--sound 400`.
 //! `docs/accuracy.md` ("The violent splash across the interface") holds the figures.
 
 use std::path::{Path, PathBuf};
@@ -30,9 +38,13 @@ use std::path::{Path, PathBuf};
 use macsph::scene::{FollowParams, MixedParams, Mode, Scene, ViscositySpec};
 use macsph::world::World;
 
-/// The heights the columns are read at, m, each over ± `HALF`; the plane is one of them.
-const HEIGHTS: [f32; 5] = [0.05, 0.1, 0.15, 0.2, 0.25];
+/// The heights the columns are read at, m, each over ± `HALF`.
+const HEIGHTS: [f32; 4] = [0.05, 0.1, 0.15, 0.2];
 const HALF: f32 = 0.025;
+/// The particles within this distance of the plane carry its vertical velocity, m.
+const SLAB: f32 = 0.0125;
+/// The highest mode number fitted along each side (even numbers only).
+const MODE_MAX: u32 = 8;
 /// The columns, in the folded quarter `[0, L/2]²` of the floor, in units of `L/6`: the
 /// `x` and `z` ranges of one copy (the other copy is the same with `x` and `z` swapped).
 const COLUMNS: [(&str, [f32; 2], [f32; 2]); 4] = [
@@ -41,10 +53,6 @@ const COLUMNS: [(&str, [f32; 2], [f32; 2]); 4] = [
     ("between", [1.5, 2.5], [2.5, 3.0]),
     ("centre", [2.5, 3.0], [2.5, 3.0]),
 ];
-/// Each column's centre in the quarter, in units of `L/6` (where the modes are evaluated).
-const CENTRES: [[f32; 2]; 4] = [[0.5, 0.5], [3.0, 0.5], [2.0, 3.0], [3.0, 3.0]];
-/// The modes `(m, n)` fitted at the plane.
-const MODES: [(f32, f32); 3] = [(2.0, 0.0), (2.0, 2.0), (4.0, 0.0)];
 
 struct Options {
     scene: PathBuf,
@@ -55,8 +63,8 @@ struct Options {
     thickness: Option<f32>,
     follow: bool,
     at: f64,
-    /// The index in `HEIGHTS` of the plane the irrotational flow is driven from.
-    plane: usize,
+    /// The plane the irrotational flow is driven from, m.
+    plane: f32,
 }
 
 fn options() -> Options {
@@ -73,7 +81,7 @@ fn options() -> Options {
         thickness: None,
         follow: false,
         at: 0.04,
-        plane: HEIGHTS.len() - 1,
+        plane: 0.225,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -98,13 +106,7 @@ fn options() -> Options {
             "--cells" => o.cell = Some(number("a cell edge in m")),
             "--thickness" => o.thickness = Some(number("a thickness in m") as f32),
             "--at" => o.at = number("a time in s"),
-            "--plane" => {
-                let y = number("a height in m") as f32;
-                o.plane = HEIGHTS
-                    .iter()
-                    .position(|&h| (h - y).abs() < 1e-6)
-                    .unwrap_or_else(|| panic!("--plane: {y} is not one of {HEIGHTS:?}"));
-            }
+            "--plane" => o.plane = number("a height in m") as f32,
             "--follow" => o.follow = true,
             s if s.starts_with("--") => panic!("unknown flag {s}"),
             s => o.scene = PathBuf::from(s),
@@ -154,8 +156,10 @@ struct Run {
     crater: f32,
     deep_highest: f32,
     most_above: usize,
-    /// Mean vertical velocity per column and height at `--at`, m/s.
-    columns: [[f32; HEIGHTS.len()]; COLUMNS.len()],
+    /// The drop's lowest particle at `--at`, m.
+    crater_at: f32,
+    /// Every particle's position and vertical velocity at `--at`.
+    snapshot: Vec<([f32; 3], f32)>,
     wall: f64,
 }
 
@@ -174,8 +178,11 @@ fn run(o: &Options, mode: Mode, deep_below: f32, above: f32) -> Run {
     let c = world.walls().container;
     let side = c.max.x - c.min.x;
     assert!(
-        ((c.max.z - c.min.z) - side).abs() < 1e-5 && c.min.x == 0.0 && c.min.z == 0.0,
-        "the bench reads a square container from the origin"
+        ((c.max.z - c.min.z) - side).abs() < 1e-5
+            && c.min.x == 0.0
+            && c.min.y == 0.0
+            && c.min.z == 0.0,
+        "the bench reads a square container with its floor and corner at the origin"
     );
     let drop_bit = world
         .sets()
@@ -192,7 +199,7 @@ fn run(o: &Options, mode: Mode, deep_below: f32, above: f32) -> Run {
     }
     let end = world.scene().spec.time.end;
     let (mut crater, mut highest, mut most) = (f32::INFINITY, f32::NEG_INFINITY, 0usize);
-    let mut columns = None;
+    let mut snapshot = None;
     let start = std::time::Instant::now();
     while world.time() < end - 1e-9 {
         world.step().unwrap_or_else(|e| panic!("{e}"));
@@ -210,29 +217,15 @@ fn run(o: &Options, mode: Mode, deep_below: f32, above: f32) -> Run {
             }
         }
         most = most.max(now_above);
-        if columns.is_none() && world.time() >= o.at {
-            let mut sum = [[(0.0f64, 0usize); HEIGHTS.len()]; COLUMNS.len()];
-            for i in 0..p.len() {
-                let x = p.x[i];
-                let Some(q) = column(x.x, x.z, side) else {
-                    continue;
-                };
-                for (k, &y) in HEIGHTS.iter().enumerate() {
-                    if (x.y - y).abs() < HALF {
-                        sum[q][k].0 += p.v[i].y as f64;
-                        sum[q][k].1 += 1;
-                    }
-                }
-            }
-            columns = Some(sum.map(|row| {
-                row.map(|(s, c)| {
-                    if c > 0 {
-                        (s / c as f64) as f32
-                    } else {
-                        f32::NAN
-                    }
-                })
-            }));
+        if snapshot.is_none() && world.time() >= o.at {
+            let low = (0..p.len())
+                .filter(|&i| in_drop[p.id[i] as usize])
+                .map(|i| p.x[i].y)
+                .fold(f32::INFINITY, f32::min);
+            let all = (0..p.len())
+                .map(|i| (p.x[i].to_array(), p.v[i].y))
+                .collect::<Vec<_>>();
+            snapshot = Some((low, all));
         }
     }
     let mut label = mode.name().to_string();
@@ -261,85 +254,134 @@ fn run(o: &Options, mode: Mode, deep_below: f32, above: f32) -> Run {
         crater,
         deep_highest: highest,
         most_above: most,
-        columns: columns.expect("the run reaches --at"),
+        crater_at: snapshot.as_ref().expect("the run reaches --at").0,
+        snapshot: snapshot.expect("the run reaches --at").1,
         wall: start.elapsed().as_secs_f64(),
     }
 }
 
-/// The irrotational flow at every height, per column, that the columns' velocities at
-/// `HEIGHTS[plane]` drive (least squares on `MODES`; meaningful below the plane).
-fn irrotational(r: &Run, side: f32, plane: usize) -> [[f64; HEIGHTS.len()]; COLUMNS.len()] {
-    let unit = (side / 6.0) as f64;
-    let pattern = |(m, n): (f32, f32), c: [f32; 2]| {
-        let (x, z) = (c[0] as f64 * unit, c[1] as f64 * unit);
-        let f = |a: f32, b: f32| {
-            (a as f64 * std::f64::consts::PI * x / side as f64).cos()
-                * (b as f64 * std::f64::consts::PI * z / side as f64).cos()
-        };
-        if m == n {
-            f(m, n)
-        } else {
-            f(m, n) + f(n, m)
-        }
+/// The fitted modes `(m, n)`: even numbers up to `MODE_MAX`, not `(0, 0)`.
+fn modes() -> Vec<(u32, u32)> {
+    let even = (0..=MODE_MAX).step_by(2);
+    even.clone()
+        .flat_map(|m| even.clone().map(move |n| (m, n)))
+        .filter(|&mn| mn != (0, 0))
+        .collect()
+}
+
+/// The irrotational flow below the plane. Per column and height: the run's mean vertical
+/// velocity and the irrotational flow's at the same particles, m/s; and the plane's RMS
+/// vertical velocity and the fit's RMS residual there.
+struct Flow {
+    run: [[f64; HEIGHTS.len()]; COLUMNS.len()],
+    irrotational: [[f64; HEIGHTS.len()]; COLUMNS.len()],
+    plane_rms: f64,
+    residual_rms: f64,
+    plane_particles: usize,
+}
+
+fn flow(r: &Run, side: f32, plane: f32) -> Flow {
+    let pi_l = std::f64::consts::PI / side as f64;
+    let modes = modes();
+    let shape = |x: [f32; 3], (m, n): (u32, u32)| {
+        (m as f64 * pi_l * x[0] as f64).cos() * (n as f64 * pi_l * x[2] as f64).cos()
     };
-    // Normal equations of the 4 × 3 least-squares fit.
-    let a: Vec<[f64; 3]> = CENTRES
+    let k = |(m, n): (u32, u32)| pi_l * ((m * m + n * n) as f64).sqrt();
+    // Least squares over the plane's particles: normal equations.
+    let slab: Vec<&([f32; 3], f32)> = r
+        .snapshot
         .iter()
-        .map(|&c| {
-            [
-                pattern(MODES[0], c),
-                pattern(MODES[1], c),
-                pattern(MODES[2], c),
-            ]
-        })
+        .filter(|(x, _)| (x[1] - plane).abs() < SLAB)
         .collect();
-    let y0 = HEIGHTS[plane] as f64;
-    let b: Vec<f64> = (0..COLUMNS.len())
-        .map(|q| r.columns[q][plane] as f64)
-        .collect();
-    let mut ata = [[0.0; 3]; 3];
-    let mut atb = [0.0; 3];
-    for (row, &bq) in a.iter().zip(&b) {
-        for i in 0..3 {
-            atb[i] += row[i] * bq;
-            for j in 0..3 {
-                ata[i][j] += row[i] * row[j];
+    let nm = modes.len();
+    let mut ata = vec![vec![0.0; nm]; nm];
+    let mut atb = vec![0.0; nm];
+    for (x, v) in &slab {
+        let phi: Vec<f64> = modes.iter().map(|&mn| shape(*x, mn)).collect();
+        for i in 0..nm {
+            atb[i] += phi[i] * *v as f64;
+            for j in 0..nm {
+                ata[i][j] += phi[i] * phi[j];
             }
         }
     }
-    let amp = solve3(ata, atb);
-    let k =
-        |(m, n): (f32, f32)| std::f64::consts::PI / side as f64 * ((m * m + n * n) as f64).sqrt();
-    let mut out = [[0.0; HEIGHTS.len()]; COLUMNS.len()];
-    for (q, row) in a.iter().enumerate() {
+    let amp = solve(ata, atb);
+    let at_plane = |x: [f32; 3]| -> f64 {
+        modes
+            .iter()
+            .zip(&amp)
+            .map(|(&mn, a)| a * shape(x, mn))
+            .sum()
+    };
+    let sq = |f: &dyn Fn(&([f32; 3], f32)) -> f64| {
+        (slab.iter().map(|p| f(p).powi(2)).sum::<f64>() / slab.len() as f64).sqrt()
+    };
+    let plane_rms = sq(&|(_, v)| *v as f64);
+    let residual_rms = sq(&|(x, v)| *v as f64 - at_plane(*x));
+    let mut sum = [[(0.0, 0.0, 0usize); HEIGHTS.len()]; COLUMNS.len()];
+    for (x, v) in &r.snapshot {
+        let Some(q) = column(x[0], x[2], side) else {
+            continue;
+        };
         for (h, &y) in HEIGHTS.iter().enumerate() {
-            out[q][h] = (0..3)
-                .map(|i| {
-                    let ki = k(MODES[i]);
-                    amp[i] * row[i] * (ki * y as f64).sinh() / (ki * y0).sinh()
-                })
-                .sum();
+            if (x[1] - y).abs() < HALF && x[1] < plane {
+                let irr: f64 = modes
+                    .iter()
+                    .zip(&amp)
+                    .map(|(&mn, a)| {
+                        let kk = k(mn);
+                        a * shape(*x, mn) * (kk * x[1] as f64).sinh() / (kk * plane as f64).sinh()
+                    })
+                    .sum();
+                let s = &mut sum[q][h];
+                (s.0, s.1, s.2) = (s.0 + *v as f64, s.1 + irr, s.2 + 1);
+            }
         }
     }
-    out
+    let mean = |i: usize| {
+        sum.map(|row| {
+            row.map(|s| match s.2 {
+                0 => f64::NAN,
+                count => [s.0, s.1][i] / count as f64,
+            })
+        })
+    };
+    Flow {
+        run: mean(0),
+        irrotational: mean(1),
+        plane_rms,
+        residual_rms,
+        plane_particles: slab.len(),
+    }
 }
 
-/// `x` with `a·x = b`, by Cramer's rule (a 3 × 3 system).
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
-    let det = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(a);
-    assert!(d.abs() > 1e-12, "the modes' fit is singular");
-    std::array::from_fn(|c| {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][c] = b[r];
+/// `x` with `a·x = b`, by Gaussian elimination with partial pivoting.
+fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .expect("a non-empty system");
+        assert!(
+            a[p][c].abs() > 1e-12,
+            "the modes' fit is singular: too few particles at the plane"
+        );
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..n {
+            let f = a[r][c] / a[c][c];
+            for k in c..n {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
         }
-        det(m) / d
-    })
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    x
 }
 
 fn main() {
@@ -379,23 +421,30 @@ fn main() {
     }
     let heights: Vec<String> = HEIGHTS.iter().map(|h| format!("{h} m")).collect();
     println!(
-        "\nMean vertical velocity at t = {} s, m/s, run (irrotational from {} m):\n\n| run | column | {} |",
-        o.at,
-        HEIGHTS[o.plane],
-        heights.join(" | ")
+        "\nMean vertical velocity at t = {} s, m/s: the run's (the irrotational flow's that the \
+         velocity across {} m drives, over the same particles)\n",
+        o.at, o.plane
     );
+    for r in &runs {
+        let f = flow(r, side, o.plane);
+        println!(
+            "{}: the drop's lowest particle at {:.3} m; {} particles within {SLAB} m of the plane, \
+             RMS vertical velocity {:.3} m/s, left by {} modes {:.3} m/s",
+            r.label,
+            r.crater_at,
+            f.plane_particles,
+            f.plane_rms,
+            modes().len(),
+            f.residual_rms
+        );
+    }
+    println!("\n| run | column | {} |", heights.join(" | "));
     println!("|---|---|{}", "---|".repeat(HEIGHTS.len()));
     for r in &runs {
-        let irr = irrotational(r, side, o.plane);
+        let f = flow(r, side, o.plane);
         for (q, (name, _, _)) in COLUMNS.iter().enumerate() {
             let cells: Vec<String> = (0..HEIGHTS.len())
-                .map(|h| {
-                    if h >= o.plane {
-                        format!("{:+.2}", r.columns[q][h])
-                    } else {
-                        format!("{:+.2} ({:+.3})", r.columns[q][h], irr[q][h])
-                    }
-                })
+                .map(|h| format!("{:+.3} ({:+.3})", f.run[q][h], f.irrotational[q][h]))
                 .collect();
             println!("| {} | {name} | {} |", r.label, cells.join(" | "));
         }

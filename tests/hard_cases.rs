@@ -278,12 +278,12 @@ fn splash_carries_sph_particles_deep_below_the_interface_in_mixed_mode() {
 #[test]
 #[ignore = "open, and without a trustworthy reference: the mixed model lifts the MAC markers \
             from below 0.114 m to 0.132 m, not into MIXA (0.162 m); pure SPH lifts 23 of them \
-            above 0.162 m, but at 0.04 s, before the drop's liquid passes 0.25 m, its flow \
-            below that plane is 3 to 6 times the irrotational flow its own velocities there \
-            allow, and the grid's is that flow; after 0.04 s the crater passes the grid's \
-            nodes and the fixed band's grid holds liquid where the crater is; a thin band, a \
-            finer cell or c0 = 400 m/s lifts at most one; an independent DFSPH run could not \
-            start from a settled pool (docs/accuracy.md, the violent splash)"]
+            above 0.162 m, but at 0.04 s, before the drop's liquid passes 0.25 m, its flow at \
+            0.1 m is 2 to 4 times the irrotational flow its own velocities at 0.225 m allow, \
+            and the grid's is that flow; after 0.04 s the crater passes the grid's nodes and \
+            the fixed band's grid holds liquid where the crater is; a thin band, a finer cell \
+            or c0 = 400 m/s lifts at most one; an independent DFSPH run could not start from a \
+            settled pool (cargo bench --bench splash_flow; docs/accuracy.md, the violent splash)"]
 fn splash_carries_mac_markers_up_through_the_interface_in_mixed_mode() {
     let (_, highest_marker, mixa_mixb) = mixed_splash();
     assert!(
