@@ -160,6 +160,8 @@ struct Run {
     crater_at: f32,
     /// Every particle's position and vertical velocity at `--at`.
     snapshot: Vec<([f32; 3], f32)>,
+    /// The container's side `L`, m.
+    side: f32,
     wall: f64,
 }
 
@@ -249,13 +251,15 @@ fn run(o: &Options, mode: Mode, deep_below: f32, above: f32) -> Run {
             label += &flag;
         }
     }
+    let (crater_at, snapshot) = snapshot.expect("the run reaches --at");
     Run {
         label,
         crater,
         deep_highest: highest,
         most_above: most,
-        crater_at: snapshot.as_ref().expect("the run reaches --at").0,
-        snapshot: snapshot.expect("the run reaches --at").1,
+        crater_at,
+        snapshot,
+        side,
         wall: start.elapsed().as_secs_f64(),
     }
 }
@@ -280,7 +284,8 @@ struct Flow {
     plane_particles: usize,
 }
 
-fn flow(r: &Run, side: f32, plane: f32) -> Flow {
+fn flow(r: &Run, plane: f32) -> Flow {
+    let side = r.side;
     let pi_l = std::f64::consts::PI / side as f64;
     let modes = modes();
     let shape = |x: [f32; 3], (m, n): (u32, u32)| {
@@ -402,10 +407,6 @@ fn main() {
         o.scene.display(),
         o.at
     );
-    let side = {
-        let s = scene(&o, o.modes[0]);
-        s.spec.container.max[0] - s.spec.container.min[0]
-    };
     let runs: Vec<Run> = o
         .modes
         .iter()
@@ -425,8 +426,8 @@ fn main() {
          velocity across {} m drives, over the same particles)\n",
         o.at, o.plane
     );
-    for r in &runs {
-        let f = flow(r, side, o.plane);
+    let flows: Vec<Flow> = runs.iter().map(|r| flow(r, o.plane)).collect();
+    for (r, f) in runs.iter().zip(&flows) {
         println!(
             "{}: the drop's lowest particle at {:.3} m; {} particles within {SLAB} m of the plane, \
              RMS vertical velocity {:.3} m/s, left by {} modes {:.3} m/s",
@@ -440,8 +441,7 @@ fn main() {
     }
     println!("\n| run | column | {} |", heights.join(" | "));
     println!("|---|---|{}", "---|".repeat(HEIGHTS.len()));
-    for r in &runs {
-        let f = flow(r, side, o.plane);
+    for (r, f) in runs.iter().zip(&flows) {
         for (q, (name, _, _)) in COLUMNS.iter().enumerate() {
             let cells: Vec<String> = (0..HEIGHTS.len())
                 .map(|h| format!("{:+.3} ({:+.3})", f.run[q][h], f.irrotational[q][h]))
