@@ -35,6 +35,12 @@ impl Aabb {
     pub fn intersects(&self, other: &Aabb) -> bool {
         self.min.cmplt(other.max).all() && other.min.cmplt(self.max).all()
     }
+    /// The least potential `−g·x` (per unit mass, J/kg) over the box under the acceleration
+    /// `g`: at the corner furthest along `g`.
+    pub fn lowest_along(&self, g: Vec3) -> f64 {
+        let corner = Vec3::select(g.cmpgt(Vec3::ZERO), self.max, self.min);
+        -g.as_dvec3().dot(corner.as_dvec3())
+    }
 }
 
 /// A region of space, for `select`.

@@ -3,6 +3,7 @@
 //! The simulation ([`world::World`]) knows nothing of Rerun: it reports to
 //! [`observe::Observer`]s, which receive [`observe::Frame`] snapshots and metric rows.
 
+pub mod budget;
 pub mod build;
 pub mod control;
 pub mod coupling;

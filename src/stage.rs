@@ -27,9 +27,10 @@ pub enum Stage {
     Integrate,
     /// Wall guard: nothing leaves the fluid region.
     Walls,
-    /// Finite, inside, bounded.
+    /// Finite, inside, bounded; within the energy budget.
     Checks,
-    /// The band follows the surface: columns drop or rise (mixed mode, `[mixed.follow]`).
+    /// The band follows the surface: columns drop, rise, are released to SPH or taken back
+    /// (mixed mode).
     Band,
     /// Re-classify particles by height (mixed mode, figure 3).
     Classify,

@@ -90,6 +90,11 @@ pub struct World {
     /// Work done by the animator's forces so far, joules: on the SPH-treated particles and on
     /// the grid's pushed faces.
     pub(crate) scripted_work: f64,
+    /// The energy budget the checks stage keeps ([`crate::budget`]).
+    pub(crate) budget: crate::budget::EnergyBudget,
+    /// The particles were set by hand since the budget started: it starts again at the next
+    /// step.
+    pub(crate) budget_stale: bool,
     /// What the step did that the run's log should show (forces started and ended).
     pub(crate) events: Vec<LogLine>,
     /// Previous marker positions (`mac` mode).
@@ -125,8 +130,10 @@ impl World {
     pub fn particles(&self) -> &Particles {
         &self.particles
     }
-    /// Test hook: the particles, to set up a state no scene describes.
+    /// Test hook: the particles, to set up a state no scene describes (the energy budget
+    /// starts again from it at the next step).
     pub fn particles_mut(&mut self) -> &mut Particles {
+        self.budget_stale = true;
         &mut self.particles
     }
     /// Particle set names; bit `k` of a particle's `sets` is set `k`.
@@ -165,6 +172,12 @@ impl World {
     /// Work done by the forces on sets so far, joules.
     pub fn scripted_work(&self) -> f64 {
         self.scripted_work
+    }
+
+    /// The energy budget the checks stage keeps: `E`, and its excess over the start plus the
+    /// forces' work at the last step ([`crate::budget`]).
+    pub fn energy_budget(&self) -> &crate::budget::EnergyBudget {
+        &self.budget
     }
     /// Test hook: the next step takes this `dt`, seconds.
     pub fn set_next_dt(&mut self, dt: f32) {

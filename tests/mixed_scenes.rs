@@ -280,7 +280,7 @@ impl Riding {
         self.cell = c.layout().cell as f32;
         self.hold = c.layout().follow.unwrap().hold as f64;
         let t = c.layout().thickness.unwrap();
-        let surface = &c.surface.as_ref().unwrap().heights;
+        let surface = &c.surface.heights;
         let max_drop = c.layout().max_drop;
         self.last_drop.resize(nx * nz, usize::MAX);
         self.lagged.resize(nx * nz, 0.0);

@@ -9,6 +9,7 @@ use std::fmt;
 
 use glam::Vec3;
 
+use crate::budget::EnergyBudget;
 use crate::coupling::{self, Coupling, Layout, MacState};
 use crate::effects::timed_force::{Forces, Push, Scripted, Until};
 use crate::effects::{ArtificialViscosity, Declared, DensityDiffusion, Gravity, Xsph};
@@ -99,6 +100,9 @@ struct GridParts<'a> {
     layout: CellLayout,
     boundary: &'a Boundary,
     kernel: &'a Kernel,
+    /// The seeded particles' positions and velocities (the band's first reading).
+    positions: &'a [Vec3],
+    velocities: &'a [Vec3],
 }
 
 impl GridParts<'_> {
@@ -139,7 +143,7 @@ impl GridParts<'_> {
                 }
                 grid.set_prescribed_row(lay.row);
                 grid.set_velocity_interface(true);
-                let band = coupling::band::Band::new(lay);
+                let mut band = coupling::band::Band::new(lay);
                 // The thin band's columns start below the mesh's top row.
                 let (nx, nz) = band.columns();
                 if lay.start_drop > 0 {
@@ -149,15 +153,13 @@ impl GridParts<'_> {
                         }
                     }
                 }
-                let surface = lay.thickness.map(|_| {
-                    coupling::surface::SurfaceHeights::new(
-                        &lay,
-                        &grid,
-                        spec.container.max[1],
-                        spec.particles.spacing,
-                    )
-                });
-                let nodes = coupling::nodes::Nodes::new(
+                let mut surface = coupling::surface::SurfaceHeights::new(
+                    &lay,
+                    &grid,
+                    spec.container.max[1],
+                    spec.particles.spacing,
+                );
+                let mut nodes = coupling::nodes::Nodes::new(
                     &mut grid,
                     &band,
                     &self.layout,
@@ -165,6 +167,16 @@ impl GridParts<'_> {
                     self.kernel,
                     spec.fluid.rest_density,
                 );
+                // Columns with no liquid to hold are released before the first step.
+                surface.measure(self.positions, self.velocities);
+                let at_rest = vec![0.0; nx * nz];
+                let read = coupling::band::Readings {
+                    surface: &surface.heights,
+                    liquid_speed: &surface.speeds,
+                    grid_speed: &at_rest,
+                };
+                band.update(0.0, read, |_, _, _| 1.0);
+                nodes.follow(&band, &mut grid);
                 Ok((
                     Some(MacState::new(grid, self.body)),
                     Some(Coupling::new(band, nodes, surface)),
@@ -229,6 +241,8 @@ impl World {
             layout,
             boundary: &boundary,
             kernel: &kernel,
+            positions: &particles.x,
+            velocities: &particles.v,
         }
         .build()?;
         let forces = script(spec);
@@ -269,6 +283,8 @@ impl World {
             coupling,
             forces,
             scripted_work: 0.0,
+            budget: EnergyBudget::default(),
+            budget_stale: false,
             events: Vec::new(),
             marker_scratch: Vec::new(),
             grid_beside_forces: true,
@@ -284,6 +300,7 @@ impl World {
         if let (Some(mac), Some(c)) = (world.mac.as_ref(), world.coupling.as_mut()) {
             coupling::classes::classify(c, &mut world.particles, &mac.grid, &world.tait);
         }
+        world.restart_energy_budget();
         Ok(world)
     }
 }

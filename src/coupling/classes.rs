@@ -2,7 +2,12 @@
 //!
 //! A class change keeps the particle's position, velocity and mass; what it carries changes:
 //! - a marker (MAC) rising into the SPH sums takes pressure and density from the grid (`ρ0·p/ρ`
-//!   and the inverse of eq. 6), so its new SPH neighbours see it in the state they are in;
+//!   and the inverse of eq. 6), so its new SPH neighbours see it in the state they are in; one
+//!   that enters the SPH-treated classes at once (its column released, or a two-band jump) is
+//!   first moved by the grid through the steps since its last move ([`markers::MARKER_CADENCE`])
+//!   and takes the grid's velocity there: left behind, a collapsing column's markers came back
+//!   as SPH particles up to 7 steps' fall too high, and its energy rose by 0.25 % as it
+//!   released;
 //! - an SPH-treated particle sinking into MIXB keeps its own pressure and density for this
 //!   step's SPH sums (they are the old values the paper asks for); the grid's replace them after
 //!   the SPH step;
@@ -12,7 +17,10 @@
 
 use rayon::prelude::*;
 
-use super::Coupling;
+use glam::Vec3;
+
+use super::sampler::Sampler;
+use super::{markers, Coupling};
 use crate::mac::MacGrid;
 use crate::particles::{DisjointWrites, ParticleClass, Particles};
 use crate::sph::Tait;
@@ -35,14 +43,19 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
     let n = p.len();
     c.in_sums.resize(n, true);
     let t = *tait;
-    let changed: usize =
-        p.x.par_iter()
-            .zip(p.class.par_iter_mut())
-            .zip(p.p.par_iter_mut().zip(p.rho.par_iter_mut()))
-            .zip(p.drho.par_iter_mut().zip(c.in_sums.par_iter_mut()))
-            .zip(p.lag.par_iter_mut())
-            .with_min_len(4096)
-            .map(|((((x, class), (pr, rho)), (drho, inc)), lag)| {
+    let sampler = Sampler::new(grid);
+    let changed: usize = p
+        .x
+        .par_iter_mut()
+        .zip(p.class.par_iter_mut())
+        .zip(p.p.par_iter_mut().zip(p.rho.par_iter_mut()))
+        .zip(p.drho.par_iter_mut().zip(c.in_sums.par_iter_mut()))
+        .zip(p.lag.par_iter_mut())
+        .zip(p.v.par_iter_mut().zip(p.v_half.par_iter_mut()))
+        .zip(p.a.par_iter_mut())
+        .with_min_len(4096)
+        .map(
+            |((((((x, class), (pr, rho)), (drho, inc)), lag), (v, vh)), a)| {
                 let new = band.class_of(*x);
                 *inc = new.in_sph_sums();
                 let old = *class;
@@ -50,20 +63,28 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
                     return 0;
                 }
                 if old == ParticleClass::Mac {
+                    if new != ParticleClass::MixB {
+                        // Straight into the SPH-treated classes (a two-band jump, or its column
+                        // released): the grid first moves it by the steps it has not been
+                        // moved yet, and it starts from the grid's velocity there.
+                        if *lag > 0.0 {
+                            let vel = markers::midpoint(&sampler, *x, *lag);
+                            *x = markers::travel(grid, *x, vel, *lag).0;
+                        }
+                        *lag = 0.0;
+                        let u = sampler.velocity(x.as_dvec3()).as_vec3();
+                        (*v, *vh, *a) = (u, u, Vec3::ZERO);
+                    }
                     let pg = grid_pressure(grid, &t, *x);
                     *pr = pg;
                     *rho = t.density(pg);
                     *drho = 0.0;
-                    if new != ParticleClass::MixB {
-                        // Straight into the SPH-treated classes (a two-band jump): its position
-                        // is taken as current from now on.
-                        *lag = 0.0;
-                    }
                 }
                 *class = new;
                 1
-            })
-            .sum();
+            },
+        )
+        .sum();
     build_lists(&p.class, &mut c.mix, &mut c.markers, &mut c.list_starts);
     c.transitions = changed;
     changed

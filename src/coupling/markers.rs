@@ -25,7 +25,6 @@ pub const MARKER_CADENCE: u64 = 8;
 pub fn advect(c: &Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step: u64) {
     let turn = step % MARKER_CADENCE;
     let sampler = Sampler::new(grid);
-    let h = grid.cell_size();
     let (id, class) = (&p.id, &p.class);
     let x = DisjointWrites::new(&mut p.x);
     let lag = DisjointWrites::new(&mut p.lag);
@@ -46,8 +45,6 @@ pub fn advect(c: &Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step: u6
         let vh_i = unsafe { v_half.at(i) };
         let x0 = *x_i;
         let span = dt + *lag_i;
-        let t = span as f64;
-        let xd = x0.as_dvec3();
         // A MIXB particle drifts with its eq. 10 velocity `½(u^n + u^{n+1})` at `x^n`, the
         // velocity its SPH neighbours saw (trapezoidal in time; the path's spatial change within
         // one acoustic step, far under a cell, is second order and neglected). A MAC marker,
@@ -55,22 +52,9 @@ pub fn advect(c: &Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step: u6
         let vel = if mixb {
             vh_i.as_dvec3()
         } else {
-            let v1 = sampler.velocity(xd);
-            sampler.velocity(xd + 0.5 * t * v1)
+            midpoint(&sampler, x0, span)
         };
-        let target = (xd + t * vel).as_vec3();
-        let (xn, vn) = if vel.abs().max_element() * t < 0.5 * h && grid.is_open(target.as_dvec3()) {
-            (target, vel.as_vec3())
-        } else {
-            let mut m = x0;
-            grid.advect_markers(std::slice::from_mut(&mut m), t);
-            let vn = if span > 0.0 {
-                (m - x0) / span
-            } else {
-                Vec3::ZERO
-            };
-            (m, vn)
-        };
+        let (xn, vn) = travel(grid, x0, vel, span);
         if !mixb {
             *vh_i = vn;
             unsafe {
@@ -81,6 +65,35 @@ pub fn advect(c: &Coupling, p: &mut Particles, grid: &MacGrid, dt: f32, step: u6
         *x_i = xn;
         *lag_i = 0.0;
     });
+}
+
+/// The explicit midpoint velocity of a move from `x` through `span` seconds of the grid's flow.
+#[inline]
+pub(crate) fn midpoint(sampler: &Sampler, x: Vec3, span: f32) -> glam::DVec3 {
+    let (xd, t) = (x.as_dvec3(), span as f64);
+    let v1 = sampler.velocity(xd);
+    sampler.velocity(xd + 0.5 * t * v1)
+}
+
+/// A marker's move from `x0` with velocity `vel` for `span` seconds: the new position and the
+/// velocity that moved it. A move longer than half a cell, or one that would end outside an open
+/// cell, is left to [`MacGrid::advect_markers`] (substeps, sliding along walls).
+#[inline]
+pub(crate) fn travel(grid: &MacGrid, x0: Vec3, vel: glam::DVec3, span: f32) -> (Vec3, Vec3) {
+    let t = span as f64;
+    let target = (x0.as_dvec3() + t * vel).as_vec3();
+    if vel.abs().max_element() * t < 0.5 * grid.cell_size() && grid.is_open(target.as_dvec3()) {
+        (target, vel.as_vec3())
+    } else {
+        let mut m = x0;
+        grid.advect_markers(std::slice::from_mut(&mut m), t);
+        let vn = if span > 0.0 {
+            (m - x0) / span
+        } else {
+            Vec3::ZERO
+        };
+        (m, vn)
+    }
 }
 
 /// `mode = "mac"`: every particle is a marker. `old` is scratch for the previous positions.

@@ -67,6 +67,9 @@ pub struct MacState {
     /// Grid substeps in the last world step (1 unless the grid's stability limit is below the
     /// world's `dt`).
     pub substeps: u32,
+    /// The moving lid's work on the liquid since the start, per unit density, m⁵/s²
+    /// ([`MacGrid::lid_power`] over every substep).
+    pub lid_work: f64,
     /// A one-thread pool for grids too small to gain from threads: the solver's parallel loops
     /// then run inline instead of paying a synchronisation per loop.
     pool: Option<rayon::ThreadPool>,
@@ -86,6 +89,7 @@ impl MacState {
             body_accel: body_accel.as_dvec3(),
             stats: MacStepStats::default(),
             substeps: 0,
+            lid_work: 0.0,
             pool,
         }
     }
@@ -110,8 +114,10 @@ impl MacState {
         };
         let sdt = dt / n as f64;
         let mut total = self.grid.step(sdt, self.body_accel);
+        self.lid_work += sdt * self.grid.lid_power();
         for _ in 1..n {
             let st = self.grid.step(sdt, self.body_accel);
+            self.lid_work += sdt * self.grid.lid_power();
             total.poisson_iterations += st.poisson_iterations;
             total.poisson_residual = total.poisson_residual.max(st.poisson_residual);
             total.poisson_converged &= st.poisson_converged;
@@ -137,8 +143,10 @@ pub struct Coupling {
     /// The band's limit per column (flat at `l`, or following the surface).
     pub band: band::Band,
     pub nodes: nodes::Nodes,
-    /// The thin band's per-column surface heights (`[mixed] thickness`).
-    pub surface: Option<surface::SurfaceHeights>,
+    /// The per-column surface heights the band's rules read.
+    pub surface: surface::SurfaceHeights,
+    /// Per column: the grid's fastest face velocity component, m/s (the band's reading).
+    pub grid_speeds: Vec<f32>,
     /// Per particle: takes part in SPH sums (every class but MAC); the neighbour grid's mask.
     pub in_sums: Vec<bool>,
     /// MIXA and MIXB particles of this step (indices).
@@ -161,11 +169,13 @@ impl Coupling {
     pub fn new(
         band: band::Band,
         nodes: nodes::Nodes,
-        surface: Option<surface::SurfaceHeights>,
+        surface: surface::SurfaceHeights,
     ) -> Self {
+        let (nx, nz) = band.columns();
         Self {
             band,
             nodes,
+            grid_speeds: vec![0.0; nx * nz],
             surface,
             in_sums: Vec::new(),
             mix: Vec::new(),

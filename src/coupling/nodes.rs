@@ -11,11 +11,13 @@
 //! (`tests/mixed_interface.rs` pins where the interface velocity is taken).
 //!
 //! The nodes are the centres of a column's prescribed cells from its node row up to the layout's
-//! row `j` (one row when the band is flat at `l`; down to `j − max_drop` when it follows the
-//! surface, [`super::band`]). They never move: every cell that can be a node is made one at
-//! construction; a node is interpolated while its cell is prescribed, and its neighbour cells in
-//! the SPH grid (those that meet its and its interface faces' supports) are found when the band
-//! changes which of its faces border fluid, not every step. They take no part in the SPH sums.
+//! row `j` (one row when the band is flat at `l`; lower when it follows the surface; every row of
+//! a released column, [`super::band`]). They never move: every cell of rows `1..=j` is made one at
+//! construction; a node is interpolated while its cell is prescribed and it can reach the grid's
+//! fluid (a fluid cell among its 26 neighbours, which the grid's stencils read through it) or is
+//! one of the two rows the band's rules read, and its neighbour cells in the SPH grid (those that
+//! meet its and its interface faces' supports) are found when the band changes which of its faces
+//! border fluid, not every step. They take no part in the SPH sums.
 //! Row `j + 1` (there only so that the grid has given faces above row `j`) copies the velocity
 //! of the node below and its pressure less `g·h`: under a velocity interface none of its values
 //! reaches the fluid cells.
@@ -44,9 +46,9 @@ pub struct Node {
 /// The nodes and their last values.
 #[derive(Clone, Debug)]
 pub struct Nodes {
-    /// Per column (`i + nx·k`, 0-based), rows `j − max_drop ..= j` bottom up.
+    /// Per column (`i + nx·k`, 0-based), rows `1 ..= j` bottom up.
     pub nodes: Vec<Node>,
-    /// Rows per column (`max_drop + 1`).
+    /// Rows per column (`j`).
     per_column: usize,
     /// The layout's row `j`.
     row: usize,
@@ -54,6 +56,9 @@ pub struct Nodes {
     nx: usize,
     /// Per node: its cell is prescribed now (the column's node row is at or under it).
     pub active: Vec<bool>,
+    /// Per node: active and interpolated each step (it can reach the grid's fluid, or its row
+    /// is one the band's rules read); the other active nodes keep their values.
+    interpolated: Vec<bool>,
     /// Per active node: its faces that border a fluid cell (the interface), bit `2a` for the
     /// lower face along axis `a`, bit `2a + 1` for the upper one.
     pub exposed: Vec<u8>,
@@ -93,8 +98,8 @@ impl Nodes {
     ) -> Self {
         let lay = band.layout();
         let (nx, nz) = band.columns();
-        let per_column = lay.max_drop + 1;
-        let lowest = lay.row - lay.max_drop;
+        let per_column = lay.row;
+        let lowest = 1;
         let mut nodes = Vec::with_capacity(nx * nz * per_column);
         let mut above = Vec::with_capacity(nx * nz);
         for k in 1..=nz {
@@ -136,6 +141,7 @@ impl Nodes {
             row: lay.row,
             nx,
             active: vec![false; n],
+            interpolated: vec![false; n],
             exposed: vec![0; n],
             above,
             values: vec![Prescription::uniform(DVec3::ZERO, 0.0); n],
@@ -181,9 +187,13 @@ impl Nodes {
             let (i, k) = (nd.cell[0] - 1, nd.cell[2] - 1);
             debug_assert_eq!(i + nx * k, q / self.per_column);
             let was = (self.active[q], self.exposed[q]);
-            self.active[q] = !nd.solid && nd.cell[1] >= band.node_row(i, k);
+            let node_row = band.node_row(i, k);
+            self.active[q] = !nd.solid && nd.cell[1] >= node_row;
             self.exposed[q] = 0;
-            if self.active[q] {
+            self.interpolated[q] = self.active[q]
+                && ((!band.is_released(i, k) && nd.cell[1] <= node_row + 1)
+                    || fluid_around(grid, nd.cell));
+            if self.interpolated[q] {
                 for a in 0..3 {
                     let mut c = nd.cell;
                     c[a] -= 1;
@@ -301,7 +311,7 @@ impl Nodes {
             .enumerate()
             .with_min_len(16)
             .for_each(|(q, (val, frac))| {
-                if !me.active[q] {
+                if !me.interpolated[q] {
                     return;
                 }
                 let node = &me.nodes[q];
@@ -389,6 +399,21 @@ impl Nodes {
             }
         }
     }
+}
+
+/// Whether one of the 26 cells around `cell` (1-based) is the grid's fluid.
+fn fluid_around(grid: &MacGrid, cell: [usize; 3]) -> bool {
+    let [n0, n1, n2] = grid.dims();
+    for k in cell[2] - 1..=(cell[2] + 1).min(n2) {
+        for j in cell[1] - 1..=(cell[1] + 1).min(n1) {
+            for i in cell[0] - 1..=(cell[0] + 1).min(n0) {
+                if grid.cell_kind(i, j, k) == CellKind::Fluid {
+                    return true;
+                }
+            }
+        }
+    }
+    false
 }
 
 /// An exposed face's centre and its interpolation sums (eq. 9 for the normal velocity).

@@ -13,6 +13,9 @@
 //! vary by up to 2.25× from column to column; the highest particle does not depend on how many
 //! there are. Every particle is counted, markers too (the grid moves them), so the height is
 //! that of all the liquid, whatever its class.
+//!
+//! The same pass reads the pool's fastest particle per column: the band takes a released column
+//! back only where the liquid is calm.
 
 use glam::Vec3;
 
@@ -24,9 +27,13 @@ use crate::scene::layout::Layout;
 pub struct SurfaceHeights {
     /// Per column (`i + nx·k`, 0-based): the free surface's height, metres.
     pub heights: Vec<f32>,
-    /// Per cell (`j + rows·column`): particles, and the highest particle's height.
+    /// Per column: the fastest particle of its pool, m/s.
+    pub speeds: Vec<f32>,
+    /// Per cell (`j + rows·column`): particles, the highest particle's height and the fastest
+    /// particle's squared speed.
     count: Vec<u32>,
     top: Vec<f32>,
+    fast: Vec<f32>,
     /// Per cell: an obstacle's (counts as full).
     solid: Vec<bool>,
     nx: usize,
@@ -65,8 +72,10 @@ impl SurfaceHeights {
         let full = (cell / spacing).powi(3);
         Self {
             heights: vec![layout.surface; nx * nz],
+            speeds: vec![0.0; nx * nz],
             count: vec![0; nx * nz * rows],
             top: vec![f32::MIN; nx * nz * rows],
+            fast: vec![0.0; nx * nz * rows],
             solid: vec![false; nx * nz * rows],
             nx,
             nz,
@@ -78,32 +87,36 @@ impl SurfaceHeights {
         }
     }
 
-    /// Measures the heights from the particles at `x`.
-    pub fn measure(&mut self, x: &[Vec3]) {
+    /// Measures the heights and speeds from the particles at `x` moving at `v`.
+    pub fn measure(&mut self, x: &[Vec3], v: &[Vec3]) {
         self.count.fill(0);
         self.top.fill(f32::MIN);
+        self.fast.fill(0.0);
         let (nx, nz, rows) = (self.nx, self.nz, self.rows);
         let cellof = |u: f32, n: usize| ((u * self.inv_cell).max(0.0) as usize).min(n - 1);
-        for p in x {
+        for (p, u) in x.iter().zip(v) {
             let d = *p - self.origin;
             let c = cellof(d.x, nx) + nx * cellof(d.z, nz);
             let q = cellof(d.y, rows) + rows * c;
             self.count[q] += 1;
             self.top[q] = self.top[q].max(p.y);
+            self.fast[q] = self.fast[q].max(u.length_squared());
         }
         for c in 0..nx * nz {
             let base = rows * c;
-            let mut highest = f32::MIN;
+            let (mut highest, mut fast) = (f32::MIN, 0.0f32);
             for j in 0..rows {
                 let q = base + j;
                 if self.solid[q] {
                     continue;
                 }
                 highest = highest.max(self.top[q]);
+                fast = fast.max(self.fast[q]);
                 if self.count[q] < self.sparse {
                     break;
                 }
             }
+            self.speeds[c] = fast.sqrt();
             self.heights[c] = if highest == f32::MIN {
                 // A dry column: the surface at the floor.
                 self.origin.y
@@ -121,7 +134,7 @@ mod tests {
     /// Heights measured without a grid: no obstacle.
     fn heights(layout: &Layout, top: f32, spacing: f32, x: &[Vec3]) -> Vec<f32> {
         let mut s = SurfaceHeights::unobstructed(layout, top, spacing);
-        s.measure(x);
+        s.measure(x, &vec![Vec3::ZERO; x.len()]);
         s.heights
     }
 
@@ -138,6 +151,7 @@ mod tests {
             max_drop: 0,
             thickness: None,
             start_drop: 0,
+            calm_speed: 0.1,
         }
     }
 

@@ -226,6 +226,8 @@ pub struct MacGrid {
     /// pressure; see [`MacGrid::set_velocity_interface`].
     pub(crate) velocity_interface: bool,
     pub(crate) body_accel: DVec3,
+    /// Per connected fluid region: a sum and a count (the velocity interface's scratch).
+    pub(crate) region_acc: Vec<[f64; 2]>,
     time: f64,
     steps: u64,
 }
@@ -337,6 +339,7 @@ impl MacGrid {
             topology_dirty: true,
             velocity_interface: false,
             body_accel: DVec3::ZERO,
+            region_acc: Vec::new(),
             time: 0.0,
             steps: 0,
         };
@@ -588,8 +591,8 @@ impl MacGrid {
     /// to a constant; that constant is set from the prescribed pressures: after the solve, the
     /// fluid's pressure is shifted so that, averaged over those faces, the fluid cell's pressure
     /// extrapolated hydrostatically (with the step's body acceleration) to the prescribed cell's
-    /// centre equals the prescribed pressure. This assumes one connected fluid region touches the
-    /// prescribed cells. The mixed model uses it: the SPH band above gives the grid the velocity
+    /// centre equals the prescribed pressure. Both are done per connected fluid region, each over
+    /// its own interface faces. The mixed model uses it: the SPH band above gives the grid the velocity
     /// of the interface and the level of its pressure.
     pub fn set_velocity_interface(&mut self, on: bool) {
         if self.velocity_interface != on {

@@ -117,59 +117,87 @@ impl MacGrid {
         })
     }
 
-    /// Velocity interface: the given normal velocities on the fluid–prescribed faces, less their
-    /// mean outward flux.
+    /// Velocity interface: the given normal velocities on the fluid–prescribed faces, less the
+    /// mean outward flux of each connected fluid region over its own interface faces, so that
+    /// every region stays divergence-free (a mixed grid whose band hands columns to SPH may be
+    /// several pools, each with its own interface).
     pub(super) fn apply_interface_velocities(&mut self) {
         let (s, kind, pres) = (self.s, &self.kind, &self.prescribed);
+        let comp = &self.poisson.sys.comp;
         let len = kind.len();
-        let (mut flux, mut count) = (0.0, 0usize);
+        let acc = &mut self.region_acc;
+        acc.clear();
+        acc.resize(self.poisson.sys.comp_count.len(), [0.0; 2]);
+        let mut add = |fluid: usize, flux: f64| {
+            let r = comp[fluid];
+            if r != u32::MAX {
+                let a = &mut acc[r as usize];
+                a[0] += flux;
+                a[1] += 1.0;
+            }
+        };
         for c in pres {
             for (a, &sa) in s.iter().enumerate() {
                 if c.n >= sa && kind[c.n - sa] == CellKind::Fluid {
-                    flux += c.value.lower[a];
-                    count += 1;
+                    add(c.n - sa, c.value.lower[a]);
                 }
                 if c.n + sa < len && kind[c.n + sa] == CellKind::Fluid {
-                    flux -= c.value.upper[a];
-                    count += 1;
+                    add(c.n + sa, -c.value.upper[a]);
                 }
             }
         }
-        let mean = if count > 0 { flux / count as f64 } else { 0.0 };
+        for a in acc.iter_mut() {
+            a[0] = if a[1] > 0.0 { a[0] / a[1] } else { 0.0 };
+        }
+        let mean = |fluid: usize| match comp[fluid] {
+            u32::MAX => 0.0,
+            r => acc[r as usize][0],
+        };
         let vel = &mut self.vel;
         for c in pres {
             for (a, &sa) in s.iter().enumerate() {
                 if c.n >= sa && kind[c.n - sa] == CellKind::Fluid {
-                    vel[a][c.n - sa] = c.value.lower[a] - mean;
+                    vel[a][c.n - sa] = c.value.lower[a] - mean(c.n - sa);
                 }
                 if c.n + sa < len && kind[c.n + sa] == CellKind::Fluid {
-                    vel[a][c.n] = c.value.upper[a] + mean;
+                    vel[a][c.n] = c.value.upper[a] + mean(c.n + sa);
                 }
             }
         }
     }
 
-    /// Velocity interface: shift the fluid's pressure to the prescribed pressures' level.
+    /// Velocity interface: shift each connected fluid region's pressure to the level of the
+    /// prescribed pressures on its own interface faces.
     fn level_pressure(&mut self) {
         let g = self.body_accel;
-        let (mut sum, mut count) = (0.0, 0usize);
+        let regions = self.poisson.sys.comp_count.len();
+        let mut acc = std::mem::take(&mut self.region_acc);
+        acc.clear();
+        acc.resize(regions, [0.0; 2]);
+        let comp = &self.poisson.sys.comp;
         for (a, _, fc, q, sign) in self.interface_faces() {
-            sum += self.p[q] - (self.p[fc] + sign * g[a] * self.h);
-            count += 1;
+            let r = comp[fc];
+            if r != u32::MAX {
+                let e = &mut acc[r as usize];
+                e[0] += self.p[q] - (self.p[fc] + sign * g[a] * self.h);
+                e[1] += 1.0;
+            }
         }
-        if count == 0 {
-            return;
+        if acc.iter().any(|e| e[1] > 0.0) {
+            for e in acc.iter_mut() {
+                e[0] = if e[1] > 0.0 { e[0] / e[1] } else { 0.0 };
+            }
+            let shifts = &acc;
+            self.p
+                .par_iter_mut()
+                .zip(comp.par_iter())
+                .for_each(|(p, &r)| {
+                    if r != u32::MAX {
+                        *p += shifts[r as usize][0];
+                    }
+                });
         }
-        let shift = sum / count as f64;
-        let diag = &self.poisson.sys.diag;
-        self.p
-            .par_iter_mut()
-            .zip(diag.par_iter())
-            .for_each(|(p, &d)| {
-                if d != 0 {
-                    *p += shift;
-                }
-            });
+        self.region_acc = acc;
     }
 
     /// `u = F − dt/h·(p(i+1) − p(i))` on the unknown faces; other faces keep their values.
@@ -265,5 +293,58 @@ impl MacGrid {
             .sum::<f64>()
             * 0.5
             * h3
+    }
+
+    /// Per column `(i, k)` (0-based, `i + nx·k` in `out`): the largest velocity component on an
+    /// unknown face of the column's cells, or on the lower faces of its lowest cells, m/s (0 for
+    /// a column with none).
+    pub fn column_speeds(&self, out: &mut [f32]) {
+        let [nx, ny, nz] = self.n;
+        out.fill(0.0);
+        for k in 1..=nz {
+            for j in 0..=ny {
+                for i in 1..=nx {
+                    let n = self.index(i, j, k);
+                    let mut m = 0.0f64;
+                    for a in 0..3 {
+                        if self.face[a][n] == FLUID {
+                            m = m.max(self.vel[a][n].abs());
+                        }
+                    }
+                    let o = &mut out[(i - 1) + nx * (k - 1)];
+                    *o = o.max(m as f32);
+                }
+            }
+        }
+    }
+
+    /// The power the moving lid puts into the liquid, per unit density, m⁵/s³: the wall's shear
+    /// stress `ν (U − u)/(h/2)` on the top row's tangential faces (`u` their velocity, `h/2`
+    /// under the lid) times the lid's velocity `U` and the face's area `h²`, summed. The scheme's
+    /// own wall term, `ν (u_ghost − u)/h` with `u_ghost = 2U − u`, gives the liquid
+    /// `2νh·u·(U − u)` a face, which falls short of this by `2νh·(U − u)² ≥ 0`, the part the wall's
+    /// layer dissipates: an energy budget that adds this power bounds the grid's energy from
+    /// above. 0 without a moving lid.
+    pub fn lid_power(&self) -> f64 {
+        let lid = self.params.lid_velocity;
+        if lid.iter().all(|&c| c == 0.0) {
+            return 0.0;
+        }
+        let [nx, ny, nz] = self.n;
+        let mut sum = 0.0;
+        for a in [0, 2] {
+            if lid[a] == 0.0 {
+                continue;
+            }
+            for k in 1..=nz {
+                for i in 1..=nx {
+                    let n = self.index(i, ny, k);
+                    if self.face[a][n] == FLUID {
+                        sum += lid[a] * (lid[a] - self.vel[a][n]);
+                    }
+                }
+            }
+        }
+        2.0 * self.nu * self.h * sum
     }
 }

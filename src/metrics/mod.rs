@@ -12,7 +12,7 @@ use crate::observe::{MetricsRow, Observer, RunInfo};
 use crate::world::World;
 
 /// The columns that always come first (`step` and `time` are carried by the row itself).
-pub const BASE_COLUMNS: [&str; 13] = [
+pub const BASE_COLUMNS: [&str; 14] = [
     "dt",
     "wall_ms",
     "n_sph",
@@ -23,6 +23,7 @@ pub const BASE_COLUMNS: [&str; 13] = [
     "mean_density_error",
     "kinetic_energy",
     "potential_energy",
+    "energy_excess",
     "total_mass",
     "wall_corrections",
     "n_particles",
@@ -86,6 +87,7 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
         mean_err,
         world.kinetic_energy(),
         world.potential_energy(),
+        world.budget.excess(),
         world.total_mass(),
         world.wall_corrections as f64,
         world.len() as f64,

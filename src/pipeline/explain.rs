@@ -149,12 +149,14 @@ fn origin(w: &World, stage: Stage) -> (String, usize) {
             Stage::TimeStep => text("mac grid: min(stable_dt, time.max_dt)", 0),
             Stage::MacStep => (mac_origin(w), 0),
             Stage::Markers => text("mac grid: advect_markers (RK2)", 12),
+            Stage::Checks => (checks_origin(w), 0),
             _ => text("mac grid", 0),
         };
     }
     match stage {
         Stage::Reorder | Stage::Pressure | Stage::TimeStep | Stage::Integrate => solver(0),
-        Stage::Walls | Stage::Checks => solver(0),
+        Stage::Walls => solver(0),
+        Stage::Checks => (checks_origin(w), 0),
         Stage::Neighbours => solver(8),
         Stage::Band => (band_origin(w), 0),
         Stage::Classify => text("coupling: classes by height (figure 3)", 9),
@@ -250,13 +252,23 @@ fn band_origin(w: &World) -> String {
         return String::new();
     };
     let l = c.layout();
+    let release = format!(
+        "; a column whose nodes the surface no longer covers, or whose grid liquid beside a \
+         released column moves faster than {:.3} m/s, is released to SPH; taken back when the \
+         surface covers it again and the liquid is calm",
+        l.calm_speed
+    );
     let Some(f) = l.follow else {
-        return String::new();
+        return format!(
+            "mixed: the limit fixed at l = {:.3} m while {:.3} m of liquid covers the nodes{release}",
+            l.limit,
+            l.cover()
+        );
     };
     if let Some(t) = l.thickness {
         return format!(
-            "mixed.thickness = {t} m: every column's limit {t} m under its own surface, whole \
-             cells of {:.4} m, from {:.3} m down to {:.3} m (hold {} s before a rise)",
+            "mixed.thickness = {t} m: every column's limit {t} m under its surface, whole \
+             cells of {:.4} m, from {:.3} m down to {:.3} m (hold {} s before a rise){release}",
             l.cell,
             l.limit,
             l.limit as f64 - l.max_drop as f64 * l.cell,
@@ -269,12 +281,26 @@ fn band_origin(w: &World) -> String {
         "the band follows the surface"
     };
     format!(
-        "mixed.follow (max_drop = {:.3} m, lower_below = {}, raise_above = {}, hold = {} s): {what}",
+        "mixed.follow (max_drop = {:.3} m, lower_below = {}, raise_above = {}, hold = {} s): \
+         {what}{release}",
         l.max_drop as f64 * l.cell,
         f.lower_below,
         f.raise_above,
         f.hold
     )
+}
+
+/// What the checks stage checks.
+fn checks_origin(w: &World) -> String {
+    let budget = if w.budget.enforced() {
+        format!(
+            "energy budget: a gain beyond {} % of the energy scale stops the run",
+            100.0 * crate::budget::ENERGY_TOLERANCE
+        )
+    } else {
+        "energy budget kept, not enforced (surface tension's energy is not in it)".to_string()
+    };
+    format!("blow-up checks; {budget}")
 }
 
 /// What the grid stage runs.

@@ -1,13 +1,14 @@
 //! The mixed MAC–SPH step (section 4 of the paper, figure 3): the grid runs the deep bulk, SPH
 //! the band under the free surface, and the MIXA and MIXB layers couple them.
 //!
-//! reorder → (band follows the surface) → classify by height → neighbours → (shepard) →
+//! reorder → band (columns follow the surface, are released or taken back) → classify by height → neighbours → (shepard) →
 //! pressure (eq. 6) → (normals) → timestep → nodes: grid ← SPH at the fixed nodes (eq. 9) →
 //! MAC step (beside the far share of the neighbour pass) → MIXB ← grid (eq. 10) and the MAC
 //! part of the MIXA blend (eq. 11) → sph_forces (the share near MIXB) → (gravity) → (forces) →
 //! (xsph) → integrate (eq. 8) → SPH part of the MIXA blend (eq. 11) → markers moved by the
 //! grid → MIXB pressure from the grid → walls → checks
 
+use crate::coupling::band::Readings;
 use crate::coupling::{self, from_grid};
 use crate::particles::ParticleClass;
 use crate::sph::check::BlowUp;
@@ -21,14 +22,7 @@ use super::sph::{choose_dt, forces_pass, shared, wall_pressure, Take};
 /// The stages of a mixed step, in order.
 pub(crate) fn stages(w: &World) -> Vec<Stage> {
     let fx = &w.effects;
-    let mut v = vec![Reorder];
-    if w.coupling
-        .as_ref()
-        .is_some_and(|c| c.layout().follow.is_some())
-    {
-        v.push(Band);
-    }
-    v.extend([Classify, Neighbours]);
+    let mut v = vec![Reorder, Band, Classify, Neighbours];
     if w.params.shepard_every > 0 {
         v.push(Shepard);
     }
@@ -75,15 +69,24 @@ pub(crate) fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
     let (dt, p) = (w.dt, &mut w.particles);
     match stage {
         Band => {
-            if let Some(surface) = c.surface.as_mut() {
-                surface.measure(&p.x);
-                c.band.follow_surface(dt, &surface.heights);
-                c.nodes.follow(&c.band, &mut mac.grid);
-            } else if c.nodes.started() {
-                let nodes = &c.nodes;
-                c.band.update(dt, |i, k, j| nodes.fraction_at(i, k, j));
-                c.nodes.follow(&c.band, &mut mac.grid);
-            }
+            c.surface.measure(&p.x, &p.v);
+            mac.grid.column_speeds(&mut c.grid_speeds);
+            let nodes = &c.nodes;
+            // Before the nodes' first interpolation their fractions say nothing: 1 everywhere.
+            let started = nodes.started();
+            let read = Readings {
+                surface: &c.surface.heights,
+                liquid_speed: &c.surface.speeds,
+                grid_speed: &c.grid_speeds,
+            };
+            c.band.update(dt, read, |i, k, j| {
+                if started {
+                    nodes.fraction_at(i, k, j)
+                } else {
+                    1.0
+                }
+            });
+            c.nodes.follow(&c.band, &mut mac.grid);
         }
         Classify => {
             coupling::classes::classify(c, p, &mac.grid, &w.tait);

@@ -14,6 +14,7 @@ pub mod sph;
 
 use std::time::Instant;
 
+use crate::budget::{EnergyBudget, Start};
 use crate::observe::LogLevel;
 use crate::scene::Mode;
 use crate::sph::check::BlowUp;
@@ -59,6 +60,9 @@ impl World {
     }
 
     fn run_stages(&mut self) -> Result<(), BlowUp> {
+        if self.budget_stale {
+            self.restart_energy_budget();
+        }
         self.update_forces();
         for s in self.stage_ms.iter_mut() {
             *s = 0.0;
@@ -77,6 +81,48 @@ impl World {
         self.step += 1;
         self.time += self.dt as f64;
         Ok(())
+    }
+
+    /// Starts the energy budget from the world's state now ([`crate::budget`]): at the start of
+    /// a run, and after a test set particles by hand.
+    pub(crate) fn restart_energy_budget(&mut self) {
+        let energy = self.budget_energy();
+        let mass = self.total_mass();
+        let floor = crate::budget::scale_floor(mass, self.params.c0 as f64);
+        let scale = match self.mode {
+            Mode::Mac => energy,
+            _ => {
+                let g = self.effects.gravity.map_or(glam::Vec3::ZERO, |g| g.g);
+                energy - mass * self.walls.container.lowest_along(g)
+            }
+        };
+        let start = Start {
+            energy,
+            scale,
+            floor,
+            work: self.budget_work(),
+        };
+        self.budget = EnergyBudget::new(start, self.effects.surface_tension.is_none());
+        self.budget_stale = false;
+    }
+
+    /// The energy the budget holds now, J ([`crate::budget`]): the particles' in `sph` and
+    /// `mixed`, the grid's kinetic energy in `mac`.
+    pub(crate) fn budget_energy(&mut self) -> f64 {
+        match (self.mode, self.mac.as_ref()) {
+            (Mode::Mac, Some(mac)) => self.tait.rho0 as f64 * mac.grid.kinetic_energy(),
+            _ => {
+                let g = self.effects.gravity.map_or(glam::Vec3::ZERO, |g| g.g);
+                self.budget.particle_energy(&self.particles, g, &self.tait)
+            }
+        }
+    }
+
+    /// The work the budget credits since the start, J: the animator's forces' and a moving
+    /// lid's.
+    pub(crate) fn budget_work(&self) -> f64 {
+        let lid = self.mac.as_ref().map_or(0.0, |m| m.lid_work);
+        self.scripted_work + self.tait.rho0 as f64 * lid
     }
 
     /// End the forces whose time is over, then start the scripted forces that are due (at the

@@ -177,23 +177,64 @@ fn kick_drift(w: &mut World) {
 }
 
 /// Finite, inside, bounded ([`check::first_fault`]); the first particle at fault is reported.
-pub(super) fn checks(w: &World) -> Result<(), BlowUp> {
+/// Then the energy budget ([`crate::budget`]): a gain beyond its tolerance is reported with the
+/// fastest particle, where the energy went.
+pub(super) fn checks(w: &mut World) -> Result<(), BlowUp> {
     let limits = Limits {
         speed: w.params.speed_limit,
         support: w.kernel.support,
         dt: w.dt,
         rho0: w.tait.rho0,
     };
-    let Some(f) = check::first_fault(&w.particles, &w.walls, limits) else {
+    if let Some(f) = check::first_fault(&w.particles, &w.walls, limits) {
+        return Err(w.blow_up(f.index, f.quantity));
+    }
+    let energy = w.budget_energy();
+    let work = w.budget_work();
+    let Some(gain) = w.budget.check(energy, work) else {
         return Ok(());
     };
-    let p = &w.particles;
-    Err(BlowUp {
-        step: w.step,
-        time: w.time,
-        particle: p.id[f.index],
-        sets: w.set_names(p.sets[f.index]),
-        class: p.class[f.index],
-        quantity: f.quantity,
-    })
+    let fastest = check::fastest(&w.particles);
+    let quantity = format!("{gain}; running: {}", w.running());
+    Err(w.blow_up(fastest, quantity))
+}
+
+impl World {
+    /// The report of a step that failed at particle `index`.
+    fn blow_up(&self, index: usize, quantity: String) -> BlowUp {
+        let p = &self.particles;
+        BlowUp {
+            step: self.step,
+            time: self.time,
+            particle: p.id[index],
+            sets: self.set_names(p.sets[index]),
+            class: p.class[index],
+            quantity,
+        }
+    }
+
+    /// What the step was running, for a report: the mode, the grid's share in `mixed`, the
+    /// animator's forces.
+    fn running(&self) -> String {
+        let mut out = self.mode.name().to_string();
+        if let Some(c) = &self.coupling {
+            let (nx, nz) = c.band.columns();
+            let counts = self.class_counts();
+            out += &format!(
+                " ({} of {} columns released, {} of {} particles SPH-treated)",
+                c.band.released_columns(),
+                nx * nz,
+                counts[0] + counts[1],
+                self.particles.len()
+            );
+        }
+        let forces = self.forces.active();
+        if forces.is_empty() {
+            out += ", no force on a set";
+        } else {
+            let sets: Vec<String> = forces.iter().map(|f| format!("`{}`", f.set)).collect();
+            out += &format!(", forces on {}", sets.join(", "));
+        }
+        out
+    }
 }

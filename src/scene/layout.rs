@@ -68,6 +68,9 @@ pub struct Layout {
     pub thickness: Option<f32>,
     /// The drop every column starts at, in cells (0 but for the thin band).
     pub start_drop: usize,
+    /// Below this speed the grid's liquid beside a released column is calm, m/s
+    /// ([`crate::coupling::band`], `[mixed] calm_speed`).
+    pub calm_speed: f32,
 }
 
 /// A scene whose mixed layout cannot be built: the field at fault and why.
@@ -269,6 +272,7 @@ impl Layout {
             max_drop,
             thickness: None,
             start_drop: 0,
+            calm_speed: calm_speed(spec, surface)?,
         })
     }
 
@@ -356,6 +360,7 @@ impl Layout {
             max_drop,
             thickness: Some(t),
             start_drop: (row - start).min(max_drop),
+            calm_speed: calm_speed(spec, surface)?,
         })
     }
 
@@ -378,6 +383,13 @@ impl Layout {
     #[inline(always)]
     pub fn beta_under(&self, y: f32, limit: f32) -> f32 {
         ((limit - y) / (2.0 * self.h)).clamp(0.0, 1.0)
+    }
+
+    /// How much liquid a held column's nodes need over them, metres: `h` for a fixed or
+    /// following limit (the spiky kernel of a node that deep lies 97 % in liquid), and for the
+    /// thin band `thickness − 2h`, where its rule keeps them ([`crate::coupling::band`]).
+    pub fn cover(&self) -> f32 {
+        self.thickness.map_or(self.h, |t| t - 2.0 * self.h)
     }
 
     /// Height of the node row `j` (the lowest prescribed row's centres), metres.
@@ -403,6 +415,32 @@ impl Layout {
             dropped: Vec::new(),
         }
     }
+}
+
+/// The fraction of `sqrt(2 g H)` under which the grid's liquid counts as calm by default.
+pub const CALM_FRACTION: f32 = 0.1;
+
+/// `[mixed] calm_speed`, or its default `CALM_FRACTION·sqrt(2 g H)` (`g` the declared gravity's
+/// magnitude, 9.81 m/s² without one; `H` the initial surface's height above the floor).
+fn calm_speed(spec: &SceneSpec, surface: f32) -> Result<f32, LayoutError> {
+    let given = spec.mixed.as_ref().and_then(|m| m.calm_speed);
+    if let Some(v) = given {
+        if !(v.is_finite() && v > 0.0) {
+            return fail(
+                "mixed.calm_speed",
+                format!("must be a positive speed in m/s, got {v}"),
+            );
+        }
+        return Ok(v);
+    }
+    let g = spec
+        .effects
+        .gravity
+        .as_ref()
+        .map_or(9.81, |g| Vec3::from(g.acceleration).length())
+        .max(f32::MIN_POSITIVE);
+    let height = (surface - spec.container.min[1]).max(0.0);
+    Ok(CALM_FRACTION * (2.0 * g * height).sqrt())
 }
 
 /// The MAC cell must fit in the MIXB band: larger than `4h`, the band would reach into the

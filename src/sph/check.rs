@@ -130,3 +130,23 @@ pub fn first_fault(p: &Particles, walls: &Walls, limits: Limits) -> Option<Fault
     };
     Some(Fault { index: i, quantity })
 }
+
+/// The fastest particle's index (its half-step speed; the first of equals), 0 for none.
+pub fn fastest(p: &Particles) -> usize {
+    p.v_half
+        .par_iter()
+        .enumerate()
+        .map(|(i, v)| (v.length_squared(), i))
+        .reduce(
+            || (f32::NEG_INFINITY, usize::MAX),
+            |a, b| {
+                if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                    b
+                } else {
+                    a
+                }
+            },
+        )
+        .1
+        .min(p.len().saturating_sub(1))
+}

@@ -127,6 +127,7 @@ impl Setting {
                     depth: Some(d),
                     follow: spec.mixed.and_then(|m| m.follow),
                     thickness: None,
+                    calm_speed: spec.mixed.and_then(|m| m.calm_speed),
                 })
             }
             Setting::Thickness(t) => {

@@ -1,0 +1,330 @@
+//! The collapsing column in every layout against pure SPH, side by side: where the whole bulk
+//! moves, does the mixed model fall as pure SPH does, and does any run gain energy?
+//!
+//! `cargo bench --bench collapse -- [SCENE] [--until T] [--spacing S] [--cells C]
+//! [--depth D] [--thickness T1,T2,…] [--only NAME]`
+//!
+//! Runs `SCENE` (default `collapse.toml`) in pure SPH, in `mixed` with the fixed limit
+//! (`[mixed] depth = D`, default the scene's), and with the thin band for every thickness of
+//! `--thickness` (default 0.15 m), the runs advancing in turns so that all see the same machine
+//! load. `--spacing S` rescales the particles (`h = 1.2·S`); `--cells C` the MAC cell edge.
+//! Every 0.05 s it prints, per run, the potential energy over its start (`PE/PE0`, gravity's,
+//! from the floor), the total energy over its start (`E/E0`, kinetic plus gravity's plus the
+//! elastic energy of compression, the budget the checks stage keeps) and the surge front (the
+//! furthest particle along `+x` with a neighbour within `2h`); then per mixed run the largest
+//! `|ΔPE/PE0|` from pure SPH, the largest front error relative to pure SPH's front while it is
+//! short of the far wall, the highest `E/E0`, its wall time a step and its share of SPH-treated
+//! particles.
+//!
+//! `--probe` adds, until 0.3 s, the mean horizontal velocity through the plane of the column's
+//! front (`x = 0.6` m) below the fixed limit's MIXB band: the grid's face velocities in the
+//! mixed runs, the particles' within half a spacing of the plane in pure SPH.
+
+use std::path::Path;
+use std::time::Instant;
+
+use macsph::scene::{MixedParams, Mode, Scene};
+use macsph::world::World;
+
+/// Steps per turn.
+const TURN: usize = 10;
+/// Sampling interval, simulated seconds.
+const SAMPLE: f64 = 0.05;
+/// The column's front at the start, metres.
+const FRONT0: f64 = 0.6;
+
+struct Run {
+    name: String,
+    world: World,
+    wall: f64,
+    steps: u64,
+    treated: f64,
+    pe0: f64,
+    e0: f64,
+    floor: f64,
+    next: f64,
+    /// Per sample: time, PE/PE0, E/E0, front.
+    rows: Vec<[f64; 4]>,
+    /// Per sample until 0.3 s (`--probe`): mean horizontal velocity through the front plane.
+    probe: Vec<f64>,
+    elastic: Vec<f64>,
+    ke: Vec<f64>,
+}
+
+impl Run {
+    fn new(name: &str, scene: Scene) -> Run {
+        let world = World::new(scene).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let floor = world.walls().container.min.y as f64;
+        let pe0 = gravity_pe(&world, floor);
+        let e0 = energy(&world, floor);
+        let mut run = Run {
+            name: name.into(),
+            world,
+            wall: 0.0,
+            steps: 0,
+            treated: 0.0,
+            pe0,
+            e0,
+            floor,
+            next: 0.0,
+            rows: Vec::new(),
+            probe: Vec::new(),
+            elastic: Vec::new(),
+            ke: Vec::new(),
+        };
+        run.sample(false);
+        run
+    }
+
+    fn sample(&mut self, probe: bool) {
+        let w = &self.world;
+        let front = macsph::metrics::surge_front(w) as f64;
+        self.rows.push([
+            w.time(),
+            gravity_pe(w, self.floor) / self.pe0,
+            energy(w, self.floor) / self.e0,
+            front,
+        ]);
+        self.elastic.push(w.elastic_energy() / self.e0);
+        self.ke.push(w.kinetic_energy() / self.e0);
+        if probe && w.time() <= 0.3 + 1e-9 {
+            self.probe.push(front_flow(w));
+        }
+        self.next += SAMPLE;
+    }
+
+    fn turn(&mut self, until: f64, probe: bool) {
+        for _ in 0..TURN {
+            if self.world.time() >= until - 1e-12 {
+                return;
+            }
+            let t0 = Instant::now();
+            self.world
+                .step()
+                .unwrap_or_else(|e| panic!("{}: {e}", self.name));
+            self.wall += t0.elapsed().as_secs_f64();
+            self.steps += 1;
+            let c = self.world.class_counts();
+            self.treated += (c[0] + c[1]) as f64 / self.world.len() as f64;
+            if std::env::var("GRIDV").is_ok() && self.world.mac_stats().is_some() && self.steps % 100 == 0 {
+                let w = &self.world;
+                let g = w.mac_grid().unwrap();
+                let d = g.dims();
+                let mut cs = vec![0f32; d[0]*d[2]];
+                g.column_speeds(&mut cs);
+                let mut v = cs.clone(); v.sort_by(|a,b| b.total_cmp(a));
+                eprintln!("{} {:.3} colspeed max {:.3} 10th {:.3} 50th {:.3} rel {}", self.name, w.time(), v[0], v[10.min(v.len()-1)], v[50.min(v.len()-1)], w.coupling().unwrap().band.released_columns());
+            }
+            if std::env::var("TRACE").is_ok() && self.name.starts_with("fixed") && self.steps % 2 == 0 {
+                let w = &self.world;
+                let c = w.class_counts();
+                let rel = w.coupling().map_or(0, |c| c.band.released_columns());
+                let fl = w.mac_grid().map_or(0, |g| { let d=g.dims(); let mut n=0; for k in 1..=d[2] {for j in 1..=d[1] {for i in 1..=d[0] { if g.cell_kind(i,j,k)==macsph::mac::CellKind::Fluid {n+=1}}}} n});
+                let gke = w.mac_grid().map_or(0.0, |g| g.kinetic_energy()*1000.0);
+                eprintln!("{:.4} E {:.5} ke {:.5} rel {} fluid {} cls {:?} gridKE {:.3} J", w.time(), energy(w, self.floor)/self.e0, w.kinetic_energy(), rel, fl, c, gke);
+            }
+            if self.world.time() >= self.next - 1e-12 {
+                self.sample(probe);
+            }
+        }
+    }
+}
+
+/// Gravity's potential energy from the floor, J.
+fn gravity_pe(w: &World, floor: f64) -> f64 {
+    let g = w.gravity().map_or(0.0, |g| -g.g.y as f64);
+    w.potential_energy() + g * floor * w.total_mass()
+}
+
+/// Kinetic plus gravity's (from the floor) plus elastic energy, J.
+fn energy(w: &World, floor: f64) -> f64 {
+    w.kinetic_energy() + gravity_pe(w, floor) + w.elastic_energy()
+}
+
+/// The mean horizontal velocity through the plane `x = FRONT0` below `y = 0.25` m, m/s.
+fn front_flow(w: &World) -> f64 {
+    let (top, zc) = (0.25, w.walls().container.center().z as f64);
+    if let (Some(g), true) = (w.mac_grid(), w.mode() == Mode::Mixed) {
+        let n = 10;
+        (0..n)
+            .map(|k| {
+                let y = top * (k as f64 + 0.5) / n as f64;
+                g.velocity_at(glam::DVec3::new(FRONT0, y, zc)).x
+            })
+            .sum::<f64>()
+            / n as f64
+    } else {
+        let half = 0.5 * w.params().spacing as f64;
+        let p = w.particles();
+        let (mut sum, mut n) = (0.0, 0usize);
+        for i in 0..p.len() {
+            let x = p.x[i];
+            if ((x.x as f64) - FRONT0).abs() < half && (x.y as f64) < top {
+                sum += p.v[i].x as f64;
+                n += 1;
+            }
+        }
+        if n > 0 {
+            sum / n as f64
+        } else {
+            0.0
+        }
+    }
+}
+
+fn main() {
+    let all: Vec<String> = std::env::args().skip(1).collect();
+    let value = |flag: &str| -> Option<String> {
+        all.iter()
+            .position(|a| a == flag)
+            .map(|at| all.get(at + 1).cloned().unwrap_or_default())
+    };
+    let number = |flag: &str| -> Option<f64> {
+        value(flag).map(|v| {
+            v.parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite() && *x > 0.0)
+                .unwrap_or_else(|| panic!("{flag} takes a positive number, got {v:?}"))
+        })
+    };
+    let until = number("--until").unwrap_or(1.0);
+    let spacing = number("--spacing");
+    let cells = number("--cells");
+    let probe = all.iter().any(|a| a == "--probe");
+    let only = value("--only");
+    let list = |flag: &str| -> Vec<f32> {
+        value(flag).map_or_else(Vec::new, |v| {
+            v.split(',')
+                .map(|t| {
+                    t.parse()
+                        .unwrap_or_else(|_| panic!("{flag} takes metres, comma-separated: {t:?}"))
+                })
+                .collect()
+        })
+    };
+    let thicknesses = list("--thickness");
+    let depths = list("--depth");
+    let valued = ["--until", "--spacing", "--cells", "--depth", "--thickness", "--only"];
+    let scene_name = all
+        .iter()
+        .enumerate()
+        .find(|&(i, a)| !a.starts_with('-') && (i == 0 || !valued.contains(&all[i - 1].as_str())))
+        .map(|(_, a)| a.clone())
+        .unwrap_or_else(|| "collapse.toml".into());
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(&scene_name);
+    let base = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let scene = |mode: Mode, mixed: Option<MixedParams>| {
+        let mut s = base.clone();
+        s.spec.mode = mode;
+        if let Some(sp) = spacing {
+            s.spec.particles.spacing = sp as f32;
+            s.spec.particles.h = Some(1.2 * sp as f32);
+        }
+        if let Some(c) = cells {
+            s.spec.mac.cell_size = Some(c);
+        }
+        if mixed.is_some() {
+            s.spec.mixed = mixed;
+        }
+        s.revalidate().unwrap_or_else(|e| panic!("{e}"));
+        s
+    };
+    let mut plan: Vec<(String, Scene)> = vec![("sph".into(), scene(Mode::Sph, None))];
+    if base.spec.mixed.is_some() {
+        plan.push(("mixed".into(), scene(Mode::Mixed, None)));
+    }
+    for d in &depths {
+        plan.push((
+            format!("fixed_{d}"),
+            scene(
+                Mode::Mixed,
+                Some(MixedParams {
+                    depth: Some(*d),
+                    ..Default::default()
+                }),
+            ),
+        ));
+    }
+    for t in &thicknesses {
+        plan.push((
+            format!("thin_{t}"),
+            scene(
+                Mode::Mixed,
+                Some(MixedParams {
+                    thickness: Some(*t),
+                    ..Default::default()
+                }),
+            ),
+        ));
+    }
+    if let Some(o) = &only {
+        plan.retain(|(n, _)| n == "sph" || n.starts_with(o.as_str()));
+    }
+    let mut runs: Vec<Run> = plan.into_iter().map(|(n, s)| Run::new(&n, s)).collect();
+    println!(
+        "{scene_name}: {} particles, spacing {} m, MAC cells {} m, to {until} s",
+        runs[0].world.len(),
+        runs[0].world.params().spacing,
+        runs
+            .get(1)
+            .and_then(|r| r.world.mac_grid())
+            .map_or(0.0, |g| g.cell_size())
+    );
+    while let Some(r) = runs
+        .iter_mut()
+        .filter(|r| r.world.time() < until - 1e-12)
+        .min_by(|a, b| a.world.time().total_cmp(&b.world.time()))
+    {
+        r.turn(until, probe);
+    }
+
+    let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
+    println!("\n| t (s) | {} |", names.join(" PE/PE0 · E/E0 · front (m) | "));
+    let n = runs.iter().map(|r| r.rows.len()).min().unwrap_or(0);
+    for k in 0..n {
+        let cells: Vec<String> = runs
+            .iter()
+            .map(|r| {
+                let [_, pe, e, f] = r.rows[k];
+                let _ = f;
+                let el = r.elastic.get(k).copied().unwrap_or(0.0);
+                format!("{pe:.3} · {e:.4} · el {:.4} ke {:.4}", el, r.ke.get(k).copied().unwrap_or(0.0))
+            })
+            .collect();
+        println!("| {:.2} | {} |", runs[0].rows[k][0], cells.join(" | "));
+    }
+    if probe {
+        println!("\nmean horizontal velocity through x = {FRONT0} m below 0.25 m (m/s):");
+        for k in 0..runs.iter().map(|r| r.probe.len()).min().unwrap_or(0) {
+            let cells: Vec<String> = runs.iter().map(|r| format!("{:+.3}", r.probe[k])).collect();
+            println!("  t {:.2}: {}", k as f64 * SAMPLE, cells.join("  "));
+        }
+    }
+    let reference = &runs[0];
+    let far = reference.world.walls().container.max.x as f64;
+    println!("\n| run | max abs ΔPE/PE0 | max front error | max E/E0 | ms a step | steps | SPH-treated |");
+    println!("|---|---|---|---|---|---|---|");
+    for r in &runs {
+        let (mut dpe, mut dfront, mut emax) = (0.0f64, 0.0f64, 0.0f64);
+        for k in 0..n {
+            let (a, b) = (r.rows[k], reference.rows[k]);
+            dpe = dpe.max((a[1] - b[1]).abs());
+            emax = emax.max(a[2]);
+            if b[3] > FRONT0 + 0.05 && b[3] < far - 0.1 {
+                dfront = dfront.max((a[3] / b[3] - 1.0).abs());
+            }
+        }
+        println!(
+            "| {} | {:.4} | {:.2} % | {:.4} | {:.3} | {} | {:.3} |",
+            r.name,
+            dpe,
+            100.0 * dfront,
+            emax,
+            1e3 * r.wall / r.steps.max(1) as f64,
+            r.steps,
+            r.treated / r.steps.max(1) as f64
+        );
+    }
+}
