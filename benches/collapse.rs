@@ -4,21 +4,24 @@
 //! `cargo bench --bench collapse -- [SCENE] [--until T] [--spacing S] [--cells C]
 //! [--depth D] [--thickness T1,T2,…] [--only NAME]`
 //!
-//! Runs `SCENE` (default `collapse.toml`) in pure SPH, in `mixed` with the fixed limit
-//! (`[mixed] depth = D`, default the scene's), and with the thin band for every thickness of
-//! `--thickness` (default 0.15 m), the runs advancing in turns so that all see the same machine
-//! load. `--spacing S` rescales the particles (`h = 1.2·S`); `--cells C` the MAC cell edge.
+//! Runs `SCENE` (default `collapse.toml`) in pure SPH, in `mixed` with the scene's own
+//! `[mixed]` table, with a fixed limit `D` m under the initial surface for every depth of
+//! `--depth`, and with the thin band for every thickness of `--thickness`, the runs advancing in
+//! turns so that all see the same machine load; `--only NAME` keeps pure SPH and the runs whose
+//! name starts with `NAME` (`mixed`, `fixed`, `thin`). `--spacing S` rescales the particles
+//! (`h = 1.2·S`), `--cells C` sets the MAC cell edge.
+//!
 //! Every 0.05 s it prints, per run, the potential energy over its start (`PE/PE0`, gravity's,
 //! from the floor), the total energy over its start (`E/E0`, kinetic plus gravity's plus the
-//! elastic energy of compression, the budget the checks stage keeps) and the surge front (the
-//! furthest particle along `+x` with a neighbour within `2h`); then per mixed run the largest
-//! `|ΔPE/PE0|` from pure SPH, the largest front error relative to pure SPH's front while it is
-//! short of the far wall, the highest `E/E0`, its wall time a step and its share of SPH-treated
-//! particles.
+//! elastic energy of compression, as the energy budget counts it, [`macsph::budget`]) and the
+//! surge front (the furthest particle along `+x` with a neighbour within `2h`); then per run the
+//! largest `|ΔPE/PE0|` from pure SPH, the largest front error relative to pure SPH's front while
+//! that is past the column and short of the far wall, the highest `E/E0`, its wall time a step
+//! and its mean share of SPH-treated particles.
 //!
-//! `--probe` adds, until 0.3 s, the mean horizontal velocity through the plane of the column's
-//! front (`x = 0.6` m) below the fixed limit's MIXB band: the grid's face velocities in the
-//! mixed runs, the particles' within half a spacing of the plane in pure SPH.
+//! `--probe` adds, until 0.3 s, the mean horizontal velocity of the particles within half a
+//! spacing of the column's front plane (`x = 0.6` m) below 0.25 m: how fast the liquid at the
+//! column's foot flows out (the grid's markers carry the grid's velocity).
 
 use std::path::Path;
 use std::time::Instant;
@@ -47,8 +50,6 @@ struct Run {
     rows: Vec<[f64; 4]>,
     /// Per sample until 0.3 s (`--probe`): mean horizontal velocity through the front plane.
     probe: Vec<f64>,
-    elastic: Vec<f64>,
-    ke: Vec<f64>,
 }
 
 impl Run {
@@ -69,8 +70,6 @@ impl Run {
             next: 0.0,
             rows: Vec::new(),
             probe: Vec::new(),
-            elastic: Vec::new(),
-            ke: Vec::new(),
         };
         run.sample(false);
         run
@@ -85,8 +84,6 @@ impl Run {
             energy(w, self.floor) / self.e0,
             front,
         ]);
-        self.elastic.push(w.elastic_energy() / self.e0);
-        self.ke.push(w.kinetic_energy() / self.e0);
         if probe && w.time() <= 0.3 + 1e-9 {
             self.probe.push(front_flow(w));
         }
@@ -106,23 +103,6 @@ impl Run {
             self.steps += 1;
             let c = self.world.class_counts();
             self.treated += (c[0] + c[1]) as f64 / self.world.len() as f64;
-            if std::env::var("GRIDV").is_ok() && self.world.mac_stats().is_some() && self.steps % 100 == 0 {
-                let w = &self.world;
-                let g = w.mac_grid().unwrap();
-                let d = g.dims();
-                let mut cs = vec![0f32; d[0]*d[2]];
-                g.column_speeds(&mut cs);
-                let mut v = cs.clone(); v.sort_by(|a,b| b.total_cmp(a));
-                eprintln!("{} {:.3} colspeed max {:.3} 10th {:.3} 50th {:.3} rel {}", self.name, w.time(), v[0], v[10.min(v.len()-1)], v[50.min(v.len()-1)], w.coupling().unwrap().band.released_columns());
-            }
-            if std::env::var("TRACE").is_ok() && self.name.starts_with("fixed") && self.steps % 2 == 0 {
-                let w = &self.world;
-                let c = w.class_counts();
-                let rel = w.coupling().map_or(0, |c| c.band.released_columns());
-                let fl = w.mac_grid().map_or(0, |g| { let d=g.dims(); let mut n=0; for k in 1..=d[2] {for j in 1..=d[1] {for i in 1..=d[0] { if g.cell_kind(i,j,k)==macsph::mac::CellKind::Fluid {n+=1}}}} n});
-                let gke = w.mac_grid().map_or(0.0, |g| g.kinetic_energy()*1000.0);
-                eprintln!("{:.4} E {:.5} ke {:.5} rel {} fluid {} cls {:?} gridKE {:.3} J", w.time(), energy(w, self.floor)/self.e0, w.kinetic_energy(), rel, fl, c, gke);
-            }
             if self.world.time() >= self.next - 1e-12 {
                 self.sample(probe);
             }
@@ -141,34 +121,23 @@ fn energy(w: &World, floor: f64) -> f64 {
     w.kinetic_energy() + gravity_pe(w, floor) + w.elastic_energy()
 }
 
-/// The mean horizontal velocity through the plane `x = FRONT0` below `y = 0.25` m, m/s.
+/// The mean horizontal velocity of the particles within half a spacing of the plane
+/// `x = FRONT0` below `y = 0.25` m (the grid's markers carry its velocity), m/s.
 fn front_flow(w: &World) -> f64 {
-    let (top, zc) = (0.25, w.walls().container.center().z as f64);
-    if let (Some(g), true) = (w.mac_grid(), w.mode() == Mode::Mixed) {
-        let n = 10;
-        (0..n)
-            .map(|k| {
-                let y = top * (k as f64 + 0.5) / n as f64;
-                g.velocity_at(glam::DVec3::new(FRONT0, y, zc)).x
-            })
-            .sum::<f64>()
-            / n as f64
+    let half = 0.5 * w.params().spacing as f64;
+    let p = w.particles();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for i in 0..p.len() {
+        let x = p.x[i];
+        if ((x.x as f64) - FRONT0).abs() < half && (x.y as f64) < 0.25 {
+            sum += p.v[i].x as f64;
+            n += 1;
+        }
+    }
+    if n > 0 {
+        sum / n as f64
     } else {
-        let half = 0.5 * w.params().spacing as f64;
-        let p = w.particles();
-        let (mut sum, mut n) = (0.0, 0usize);
-        for i in 0..p.len() {
-            let x = p.x[i];
-            if ((x.x as f64) - FRONT0).abs() < half && (x.y as f64) < top {
-                sum += p.v[i].x as f64;
-                n += 1;
-            }
-        }
-        if n > 0 {
-            sum / n as f64
-        } else {
-            0.0
-        }
+        0.0
     }
 }
 
@@ -288,9 +257,7 @@ fn main() {
             .iter()
             .map(|r| {
                 let [_, pe, e, f] = r.rows[k];
-                let _ = f;
-                let el = r.elastic.get(k).copied().unwrap_or(0.0);
-                format!("{pe:.3} · {e:.4} · el {:.4} ke {:.4}", el, r.ke.get(k).copied().unwrap_or(0.0))
+                format!("{pe:.3} · {e:.4} · {f:.3}")
             })
             .collect();
         println!("| {:.2} | {} |", runs[0].rows[k][0], cells.join(" | "));
@@ -299,7 +266,7 @@ fn main() {
         println!("\nmean horizontal velocity through x = {FRONT0} m below 0.25 m (m/s):");
         for k in 0..runs.iter().map(|r| r.probe.len()).min().unwrap_or(0) {
             let cells: Vec<String> = runs.iter().map(|r| format!("{:+.3}", r.probe[k])).collect();
-            println!("  t {:.2}: {}", k as f64 * SAMPLE, cells.join("  "));
+            println!("  t {:.2}: {}", (k + 1) as f64 * SAMPLE, cells.join("  "));
         }
     }
     let reference = &runs[0];

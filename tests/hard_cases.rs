@@ -292,6 +292,52 @@ fn splash_carries_mac_markers_up_through_the_interface_in_mixed_mode() {
     );
 }
 
+/// Run a collapsing column in mixed mode (stable, as every case) and return the most columns it
+/// released at once and the fewest SPH-treated particles at a step after 0.3 s, when the surge
+/// has crossed the tank: the grid must hand the moving liquid to SPH.
+fn mixed_collapse(name: &str) -> (usize, usize) {
+    let (mut released, mut fewest_treated) = (0, usize::MAX);
+    run_case(name, None, Span::Until(1.0), |w| {
+        let c = w.coupling().expect("a mixed run");
+        released = released.max(c.band.released_columns());
+        if w.time() > 0.3 {
+            let n = w.class_counts();
+            fewest_treated = fewest_treated.min(n[0] + n[1]);
+        }
+    });
+    (released, fewest_treated)
+}
+
+#[test]
+fn column_collapsing_in_mixed_mode_with_a_fixed_limit() {
+    let (released, treated) = mixed_collapse("mixed_collapse.toml");
+    assert!(released > 0, "no column released");
+    assert_eq!(treated, 2250, "the moving liquid stays with SPH after 0.3 s");
+}
+
+#[test]
+fn column_collapsing_in_mixed_mode_with_the_thin_band() {
+    let (released, treated) = mixed_collapse("mixed_collapse_thin.toml");
+    assert!(released > 0, "no column released");
+    assert_eq!(treated, 2250, "the moving liquid stays with SPH after 0.3 s");
+}
+
+#[test]
+fn column_collapsing_onto_an_obstacle_in_mixed_mode() {
+    let (released, _) = mixed_collapse("mixed_collapse_obstacle.toml");
+    assert!(released > 0, "no column released");
+}
+
+#[test]
+fn drop_hitting_the_pool_at_10_m_s_in_mixed_mode_with_the_thin_band() {
+    let mut dropped = 0;
+    run_case("mixed_splash_thin.toml", None, Span::Until(0.3), |w| {
+        let c = w.coupling().expect("a mixed run");
+        dropped = dropped.max(c.band.deepest());
+    });
+    assert!(dropped > 0, "the crater drove no column's band down");
+}
+
 #[test]
 fn thin_sheet_along_a_wall_into_a_corner() {
     run_case("corner_jet.toml", None, Span::Until(0.2), |_| {});

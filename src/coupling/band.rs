@@ -429,7 +429,9 @@ impl Band {
                 }
             } else if want > max as f32 + 1e-4 {
                 next = RELEASED;
-            } else if read.grid_speed[c] > lay.calm_speed && self.beside_released(i, k) {
+            } else if read.grid_speed[c].max(read.liquid_speed[c]) > lay.calm_speed
+                && self.beside_released(i, k)
+            {
                 next = RELEASED;
             } else if let (Some(f), None) = (lay.follow, lay.thickness) {
                 let j = lay.row - m as usize;
