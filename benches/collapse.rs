@@ -173,7 +173,14 @@ fn main() {
     };
     let thicknesses = list("--thickness");
     let depths = list("--depth");
-    let valued = ["--until", "--spacing", "--cells", "--depth", "--thickness", "--only"];
+    let valued = [
+        "--until",
+        "--spacing",
+        "--cells",
+        "--depth",
+        "--thickness",
+        "--only",
+    ];
     let scene_name = all
         .iter()
         .enumerate()
@@ -236,8 +243,7 @@ fn main() {
         "{scene_name}: {} particles, spacing {} m, MAC cells {} m, to {until} s",
         runs[0].world.len(),
         runs[0].world.params().spacing,
-        runs
-            .get(1)
+        runs.get(1)
             .and_then(|r| r.world.mac_grid())
             .map_or(0.0, |g| g.cell_size())
     );
@@ -250,7 +256,10 @@ fn main() {
     }
 
     let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
-    println!("\n| t (s) | {} |", names.join(" PE/PE0 · E/E0 · front (m) | "));
+    println!(
+        "\n| t (s) | {} |",
+        names.join(" PE/PE0 · E/E0 · front (m) | ")
+    );
     let n = runs.iter().map(|r| r.rows.len()).min().unwrap_or(0);
     for k in 0..n {
         let cells: Vec<String> = runs

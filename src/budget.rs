@@ -30,6 +30,10 @@ use crate::sph::Tait;
 /// How far `E` may exceed `E0 + W`, as a fraction of the run's energy scale.
 pub const ENERGY_TOLERANCE: f64 = 1e-3;
 
+/// The share of the tolerance by which the excess may rise above its lowest before the run counts
+/// as gaining energy ([`EnergyBudget::rising`]).
+const RISING: f64 = 0.5;
+
 /// The floor of the energy scale, as a speed over the speed of sound: a run with no energy to
 /// speak of (at rest, no gravity) is judged against the kinetic energy of all its mass at 1 % of
 /// `c0`, the scale of its compressibility's own motion.
@@ -49,6 +53,8 @@ pub struct EnergyBudget {
     /// The last check's `E`, J, and `(E − E0 − W)/S`.
     energy: f64,
     excess: f64,
+    /// The lowest `(E − E0 − W)/S` so far.
+    lowest: f64,
     /// Whether a gain stops the run (not with surface tension).
     enforced: bool,
     /// Per block of [`FIXED_SUM_BLOCK`] particles: the block's energy (scratch).
@@ -93,6 +99,7 @@ impl EnergyBudget {
             max_work: 0.0,
             energy: start.energy,
             excess: 0.0,
+            lowest: 0.0,
             enforced,
             blocks: Vec::new(),
         }
@@ -127,6 +134,7 @@ impl EnergyBudget {
         let scale = self.base_scale + self.max_work;
         self.energy = energy;
         self.excess = (energy - self.start - work) / scale;
+        self.lowest = self.lowest.min(self.excess);
         (self.enforced && self.excess > ENERGY_TOLERANCE).then_some(Gain {
             energy,
             start: self.start,
@@ -139,6 +147,18 @@ impl EnergyBudget {
     /// `(E − E0 − W)/S` at the last check (negative: dissipated).
     pub fn excess(&self) -> f64 {
         self.excess
+    }
+
+    /// How far `(E − E0 − W)/S` has risen above its lowest: a liquid under no force but the
+    /// budget's only loses energy, so a rise is the scheme's own gain.
+    pub fn rise(&self) -> f64 {
+        self.excess - self.lowest
+    }
+
+    /// Whether the run is gaining energy: its rise above a fifth of the tolerance, well above
+    /// leap-frog's wobble (the hard cases' largest excess is 6·10⁻⁵).
+    pub fn rising(&self) -> bool {
+        self.rise() > RISING * ENERGY_TOLERANCE
     }
 
     /// `E` at the last check, J.

@@ -312,14 +312,20 @@ fn mixed_collapse(name: &str) -> (usize, usize) {
 fn column_collapsing_in_mixed_mode_with_a_fixed_limit() {
     let (released, treated) = mixed_collapse("mixed_collapse.toml");
     assert!(released > 0, "no column released");
-    assert_eq!(treated, 2250, "the moving liquid stays with SPH after 0.3 s");
+    assert_eq!(
+        treated, 2250,
+        "the moving liquid stays with SPH after 0.3 s"
+    );
 }
 
 #[test]
 fn column_collapsing_in_mixed_mode_with_the_thin_band() {
     let (released, treated) = mixed_collapse("mixed_collapse_thin.toml");
     assert!(released > 0, "no column released");
-    assert_eq!(treated, 2250, "the moving liquid stays with SPH after 0.3 s");
+    assert_eq!(
+        treated, 2250,
+        "the moving liquid stays with SPH after 0.3 s"
+    );
 }
 
 #[test]

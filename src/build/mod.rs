@@ -169,14 +169,19 @@ impl GridParts<'_> {
                 );
                 // Columns with no liquid to hold are released before the first step.
                 surface.measure(self.positions, self.velocities);
-                let at_rest = vec![0.0; nx * nz];
                 let read = coupling::band::Readings {
                     surface: &surface.heights,
                     liquid_speed: &surface.speeds,
-                    grid_speed: &at_rest,
+                    energy_rising: false,
                 };
-                band.update(0.0, read, |_, _, _| 1.0);
-                nodes.follow(&band, &mut grid);
+                // A column beside one released reads that one's surface too: settle.
+                for _ in 0..nx.max(nz) {
+                    band.update(0.0, read, |_, _, _| 1.0);
+                    if band.changed.is_empty() {
+                        break;
+                    }
+                    nodes.follow(&band, &mut grid);
+                }
                 Ok((
                     Some(MacState::new(grid, self.body)),
                     Some(Coupling::new(band, nodes, surface)),

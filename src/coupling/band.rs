@@ -25,19 +25,25 @@
 //! there, at rest under a prescribed top, and the grid held a collapsing column up (on
 //! `scenes/collapse.toml` the flow out through the column's foot was 0.1 m/s against pure SPH's
 //! 1.3 m/s, and the run kept 84 % of its potential energy at 0.6 s against 40 %). The rule, in
-//! every layout, is read from the surface over each column ([`super::surface`]), its lowest
-//! over the column and its eight neighbours `S`:
-//! - a held column's nodes must lie at least `cover` under `S` ([`Layout::cover`]: `h` for a
-//!   fixed or following limit, `thickness − 2h` for the thin band); a column that cannot be held
-//!   so, as deep as its limit may drop, is released at once;
-//! - a released column is taken back, at its deepest limit, once `S` has been a cell higher than
-//!   that needs for [`RETAKE_HOLD`] seconds.
-//! Taking the lowest surface of the neighbours keeps every prescribed cell beside the grid's
-//! fluid under liquid. Beside a released column the layers run sideways: a particle's depth
-//! below the SPH region is the least of its depth under its columns' limit and its horizontal
-//! distance beyond the released columns' reach, and MIXA and MIXB are the first `2h` and the
-//! next `2h` of that depth, so the SPH particles at a released column's side have MIXB
-//! neighbours as they have below the limit.
+//! every layout, is read from the surface over each column ([`super::surface`]): `S`, the lowest
+//! of the column's own and its released neighbours' (of its eight):
+//! - a held column is released at once when `S` falls below the deepest its nodes may lie (its
+//!   node row at the deepest drop the layout allows, `l`'s for a fixed limit): there its nodes'
+//!   kernels would be less than half in liquid however the band moved;
+//! - a held column beside a released one is released while the run gains energy
+//!   ([`crate::budget::EnergyBudget::rising`]): the velocity interface gains energy when much
+//!   liquid crosses it sideways (see `docs/model.md`), and nothing else in a run may, so a
+//!   moving bulk goes to SPH from its free edge inward, a column a step, until the gain stops;
+//! - a released column is taken back, at its deepest limit, once `S` has stood a cell over its
+//!   deepest nodes for [`RETAKE_HOLD`] seconds with the liquid over it and its neighbours calm.
+//!
+//! Held neighbours differ by at most a cell, so the prescribed cells of a lower one beside a
+//! column's fluid are its own node row, under its own surface; a released neighbour's
+//! prescribed cells stand beside every fluid row, so its surface counts too. Beside a released
+//! column the layers run sideways: a particle's depth below the SPH region is the least of its
+//! depth under its columns' limit and its horizontal distance beyond the released columns'
+//! reach, and MIXA and MIXB are the first `2h` and the next `2h` of that depth, so the SPH
+//! particles at a released column's side have MIXB neighbours as they have below the limit.
 //!
 //! A particle's limit is the lowest limit of the columns whose nodes it may be a neighbour of:
 //! those whose centre is within `2h` of it on both horizontal axes. So every particle within
@@ -69,9 +75,8 @@ pub struct Readings<'a> {
     pub surface: &'a [f32],
     /// The fastest particle of the column's pool, m/s.
     pub liquid_speed: &'a [f32],
-    /// The grid's fastest face velocity component in the column, m/s
-    /// ([`crate::mac::MacGrid::column_speeds`]).
-    pub grid_speed: &'a [f32],
+    /// Whether the run has been gaining energy ([`crate::budget::EnergyBudget::rising`]).
+    pub energy_rising: bool,
 }
 
 /// No released column within the lateral bands' reach of a square.
@@ -94,7 +99,7 @@ pub struct Band {
     deepest: u8,
     /// Columns released now.
     released: usize,
-    /// Per column: the lowest surface over it and its eight neighbours, metres (scratch).
+    /// Per column: the lowest surface over it and its released neighbours, metres (scratch).
     low: Vec<f32>,
     /// Columns changed in the last update.
     pub changed: Vec<usize>,
@@ -285,7 +290,10 @@ impl Band {
 
     /// Held columns dropped below `l` now.
     pub fn dropped_columns(&self) -> usize {
-        self.drop.iter().filter(|&&m| m > 0 && m != RELEASED).count()
+        self.drop
+            .iter()
+            .filter(|&&m| m > 0 && m != RELEASED)
+            .count()
     }
 
     /// Columns released now.
@@ -375,14 +383,13 @@ impl Band {
     /// `fraction(i, k, row)` (0-based column, 1-based grid row, a prescribed cell of the column)
     /// of the last node update. The columns that changed are left in [`Band::changed`].
     ///
-    /// Every layout first releases the columns that cannot be held under the surface and takes
-    /// back those the surface has covered again (see the module documentation). Then a held
-    /// column moves by its layout's rule:
+    /// Every layout first releases the columns that cannot be held under the surface, or stand
+    /// beside a released one while the run gains energy, and takes back those the surface has covered again (see the
+    /// module documentation). Then a held column moves by its layout's rule:
     /// - fixed (`limit`/`depth` alone): never;
     /// - following (`[mixed.follow]`): it drops one cell when the fraction at its nodes is below
-    ///   `lower_below`, or as many as keep its nodes `cover` under the surface; it rises one cell
-    ///   when the fraction at the cell above its nodes has stayed at or above `raise_above` for
-    ///   `hold` seconds;
+    ///   `lower_below`; it rises one cell when the fraction at the cell above its nodes has stayed
+    ///   at or above `raise_above` for `hold` seconds;
     /// - thin (`[mixed] thickness = t`): it drops as soon as its limit lies above `S − t`, at once
     ///   to the first cell under it, and rises one cell after its limit has lain more than a cell
     ///   below it for `hold` seconds: the limit stays between `S − t − cell` and `S − t` while the
@@ -401,25 +408,28 @@ impl Band {
         let (nx, nz) = (self.nx, self.nz);
         for k in 0..nz {
             for i in 0..nx {
+                let c = i + nx * k;
                 let low = self
                     .around(i, k)
-                    .map(|c| read.surface[c])
-                    .fold(f32::INFINITY, f32::min);
-                self.low[i + nx * k] = low;
+                    .filter(|&n| self.drop[n] == RELEASED)
+                    .map(|n| read.surface[n])
+                    .fold(read.surface[c], f32::min);
+                self.low[c] = low;
             }
         }
         let lay = self.layout;
         let max = lay.max_drop as u8;
-        let node0 = lay.node_height() as f32;
+        // The deepest a held column's nodes may lie.
+        let deepest_node = (lay.node_height() - lay.max_drop as f64 * lay.cell) as f32;
         let hold = lay.follow.map_or(0.0, |f| f.hold);
         for c in 0..self.drop.len() {
             let (i, k) = (c % nx, c / nx);
             let m = self.drop[c];
-            // The drop, in cells, that puts the column's nodes exactly `cover` under `S`.
-            let want = (node0 + lay.cover() - self.low[c]) * self.inv_cell;
+            let surface = self.low[c];
             let mut next = m;
             if m == RELEASED {
-                if want <= max as f32 - 1.0 && self.calm_around(i, k, read.liquid_speed) {
+                if surface >= deepest_node + self.cell && self.calm_around(i, k, read.liquid_speed)
+                {
                     self.held[c] += dt;
                     if self.held[c] >= RETAKE_HOLD {
                         next = max;
@@ -427,19 +437,14 @@ impl Band {
                 } else {
                     self.held[c] = 0.0;
                 }
-            } else if want > max as f32 + 1e-4 {
-                next = RELEASED;
-            } else if read.grid_speed[c].max(read.liquid_speed[c]) > lay.calm_speed
-                && self.beside_released(i, k)
-            {
+            } else if surface < deepest_node || (read.energy_rising && self.beside_released(i, k)) {
                 next = RELEASED;
             } else if let (Some(f), None) = (lay.follow, lay.thickness) {
                 let j = lay.row - m as usize;
-                let need = (want - 1e-4).ceil().max(0.0) as u8;
                 if m < max && fraction(i, k, j) < f.lower_below {
                     next = m + 1;
                     self.held[c] = 0.0;
-                } else if m > 0 && fraction(i, k, j + 1) >= f.raise_above && need < m {
+                } else if m > 0 && fraction(i, k, j + 1) >= f.raise_above {
                     self.held[c] += dt;
                     if self.held[c] >= f.hold {
                         next = m - 1;
@@ -448,9 +453,10 @@ impl Band {
                 } else {
                     self.held[c] = 0.0;
                 }
-                next = next.max(need);
-            } else if lay.thickness.is_some() {
-                if want > m as f32 {
+            } else if let Some(t) = lay.thickness {
+                // The drop, in cells, that puts the limit exactly `t` under the surface.
+                let want = (lay.limit - (surface - t)) * self.inv_cell;
+                if want > m as f32 && m < max {
                     // As deep as the surface asks at once: a neck that breaks under a raised
                     // blob drops the surface by several cells in a step.
                     next = want.ceil().min(max as f32) as u8;
@@ -477,7 +483,8 @@ impl Band {
 
     /// Whether the liquid of `(i, k)` and its eight neighbours moves slower than the calm speed.
     fn calm_around(&self, i: usize, k: usize, speed: &[f32]) -> bool {
-        self.around(i, k).all(|c| speed[c] <= self.layout.calm_speed)
+        self.around(i, k)
+            .all(|c| speed[c] <= self.layout.calm_speed)
     }
 
     /// Column `(i, k)` and its (up to) eight neighbours.
@@ -567,7 +574,7 @@ mod tests {
         Readings {
             surface: &DEEP,
             liquid_speed: &STILL,
-            grid_speed: &STILL,
+            energy_rising: false,
         }
     }
 
@@ -601,7 +608,11 @@ mod tests {
         let mut b = band(3);
         // Column (2, 2)'s nodes are exposed whatever their row; the others are covered.
         for _ in 0..3 {
-            b.update(1e-3, deep(), |i, k, _| if (i, k) == (2, 2) { 0.3 } else { 1.0 });
+            b.update(
+                1e-3,
+                deep(),
+                |i, k, _| if (i, k) == (2, 2) { 0.3 } else { 1.0 },
+            );
         }
         assert_eq!(b.drop_of(2, 2), 3);
         for (i, k) in [(1, 2), (3, 2), (2, 1), (2, 3)] {
@@ -622,7 +633,11 @@ mod tests {
     #[test]
     fn a_particle_takes_the_lowest_limit_of_the_nodes_within_2h() {
         let mut b = band(1);
-        b.update(1e-3, deep(), |i, k, _| if (i, k) == (2, 2) { 0.3 } else { 1.0 });
+        b.update(
+            1e-3,
+            deep(),
+            |i, k, _| if (i, k) == (2, 2) { 0.3 } else { 1.0 },
+        );
         assert_eq!(b.drop_of(2, 2), 1);
         assert_eq!(b.drop_of(3, 2), 0);
         let low = 0.15 - 0.025;
@@ -726,18 +741,28 @@ mod tests {
     /// Surface heights: `dry` columns at the floor, the others at 0.27 m.
     fn surface_with_dry(dry: &[(usize, usize)]) -> Vec<f32> {
         (0..36)
-            .map(|c| if dry.contains(&(c % 6, c / 6)) { 0.0 } else { 0.27 })
+            .map(|c| {
+                if dry.contains(&(c % 6, c / 6)) {
+                    0.0
+                } else {
+                    0.27
+                }
+            })
             .collect()
     }
 
     #[test]
-    fn a_dry_column_and_its_eight_neighbours_are_released_and_hold_no_grid() {
+    fn a_dry_column_is_released_and_its_neighbours_the_step_after_and_hold_no_grid() {
         let mut b = band(3);
         let surface = surface_with_dry(&[(0, 0)]);
         let read = Readings {
             surface: &surface,
             ..deep()
         };
+        b.update(1e-3, read, |_, _, _| 1.0);
+        assert_eq!(b.released_columns(), 1);
+        assert!(b.is_released(0, 0));
+        // Its neighbours' fluid would stand beside its prescribed cells, over no liquid.
         b.update(1e-3, read, |_, _, _| 1.0);
         for k in 0..6 {
             for i in 0..6 {
@@ -746,7 +771,11 @@ mod tests {
             }
         }
         assert_eq!(b.released_columns(), 4);
-        assert_eq!(b.node_row(1, 1), 1, "every cell of a released column is prescribed");
+        assert_eq!(
+            b.node_row(1, 1),
+            1,
+            "every cell of a released column is prescribed"
+        );
         // Over a released column, and within 2h of its centre beside it: SPH to the floor.
         assert_eq!(b.class_of(centre(1, 1, 0.001)), ParticleClass::Sph);
         assert_eq!(
@@ -767,6 +796,7 @@ mod tests {
             ..deep()
         };
         b.update(1e-3, read, |_, _, _| 1.0);
+        b.update(1e-3, read, |_, _, _| 1.0);
         // Columns 0 and 1 released along the x_min wall; column 2's centre lies at 0.0625 m.
         assert!(b.is_released(1, 3) && !b.is_released(2, 3));
         let (h, reach) = (0.012, 0.024);
@@ -778,7 +808,10 @@ mod tests {
         assert_eq!(b.class_of(at(1.5 * 2.0 * h)), ParticleClass::MixB);
         assert_eq!(b.class_of(at(2.5 * 2.0 * h)), ParticleClass::Mac);
         // Above the limit SPH whatever the distance.
-        assert_eq!(b.class_of(Vec3::new(0.14, 0.151, 0.0875)), ParticleClass::Sph);
+        assert_eq!(
+            b.class_of(Vec3::new(0.14, 0.151, 0.0875)),
+            ParticleClass::Sph
+        );
     }
 
     #[test]
@@ -790,6 +823,7 @@ mod tests {
             ..deep()
         };
         b.update(1e-3, read, |_, _, _| 1.0);
+        b.update(1e-3, read, |_, _, _| 1.0);
         // No staircase down to a released column: its neighbours at (2, 0) hold at l.
         assert_eq!(b.drop_of(2, 0), 0);
         assert_eq!(b.deepest(), 0);
@@ -797,30 +831,28 @@ mod tests {
     }
 
     #[test]
-    fn fast_grid_liquid_beside_a_released_column_is_released_and_calm_liquid_is_not() {
+    fn while_the_run_gains_energy_the_columns_beside_a_released_one_are_released_a_ring_a_step() {
         let mut b = band(3);
         let surface = surface_with_dry(&[(0, 0)]);
-        let mut grid_speed = [0.0f32; 36];
-        // Column (2, 0) beside the released (1, 0) at 0.09 m/s, calm below 0.1 m/s.
-        grid_speed[2] = 0.09;
-        let read = |g: &'static [f32; 36]| Readings {
-            surface: Box::leak(surface.clone().into_boxed_slice()),
-            liquid_speed: &STILL,
-            grid_speed: g,
+        let step = |b: &mut Band, energy_rising: bool| {
+            let read = Readings {
+                surface: &surface,
+                energy_rising,
+                ..deep()
+            };
+            b.update(1e-3, read, |_, _, _| 1.0);
         };
-        let slow: &'static [f32; 36] = Box::leak(Box::new(grid_speed));
-        b.update(1e-3, read(slow), |_, _, _| 1.0);
-        assert!(!b.is_released(2, 0));
-        grid_speed[2] = 0.11;
-        let fast: &'static [f32; 36] = Box::leak(Box::new(grid_speed));
-        b.update(1e-3, read(fast), |_, _, _| 1.0);
-        assert!(b.is_released(2, 0));
-        // Fast liquid with no released column beside it stays with the grid.
-        let mut far = [0.0f32; 36];
-        far[5 + 6 * 5] = 1.0;
-        let far: &'static [f32; 36] = Box::leak(Box::new(far));
-        b.update(1e-3, read(far), |_, _, _| 1.0);
-        assert!(!b.is_released(5, 5));
+        step(&mut b, false);
+        step(&mut b, false);
+        assert_eq!(b.released_columns(), 4);
+        step(&mut b, false);
+        assert_eq!(b.released_columns(), 4, "no gain, no more");
+        // Gaining: the ring beside the released 2 × 2 goes, then the next.
+        step(&mut b, true);
+        assert_eq!(b.released_columns(), 9);
+        step(&mut b, true);
+        assert_eq!(b.released_columns(), 16);
+        assert!(!b.is_released(4, 4));
     }
 
     #[test]
@@ -864,13 +896,13 @@ mod tests {
     }
 
     #[test]
-    fn a_fixed_limit_is_released_where_its_nodes_lose_their_cover_and_taken_back_at_l() {
+    fn a_fixed_limit_is_released_where_the_surface_leaves_its_nodes_and_taken_back_at_l() {
         let mut b = Band::new(Layout {
             follow: None,
             ..*band(0).layout()
         });
-        // Node row 7 at 0.1625 m needs h = 0.012 m over it: 0.1745 m. Just under, released.
-        let low = [0.174f32; 36];
+        // Node row 7 at 0.1625 m: a surface just under it releases the columns.
+        let low = [0.1624f32; 36];
         b.update(
             1e-3,
             Readings {
@@ -881,8 +913,8 @@ mod tests {
         );
         assert_eq!(b.released_columns(), 36);
         assert_eq!(b.limit_at(centre(2, 2, 0.05)), f32::NEG_INFINITY);
-        // A cell over that for the hold: back at l.
-        let high = [0.1745f32 + 0.0251; 36];
+        // A cell over the nodes for the hold: back at l.
+        let high = [0.1625f32 + 0.0251; 36];
         for _ in 0..(1.2 * RETAKE_HOLD / 1e-3).round() as usize {
             b.update(
                 1e-3,

@@ -44,47 +44,46 @@ pub fn classify(c: &mut Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait
     c.in_sums.resize(n, true);
     let t = *tait;
     let sampler = Sampler::new(grid);
-    let changed: usize = p
-        .x
-        .par_iter_mut()
-        .zip(p.class.par_iter_mut())
-        .zip(p.p.par_iter_mut().zip(p.rho.par_iter_mut()))
-        .zip(p.drho.par_iter_mut().zip(c.in_sums.par_iter_mut()))
-        .zip(p.lag.par_iter_mut())
-        .zip(p.v.par_iter_mut().zip(p.v_half.par_iter_mut()))
-        .zip(p.a.par_iter_mut())
-        .with_min_len(4096)
-        .map(
-            |((((((x, class), (pr, rho)), (drho, inc)), lag), (v, vh)), a)| {
-                let new = band.class_of(*x);
-                *inc = new.in_sph_sums();
-                let old = *class;
-                if new == old {
-                    return 0;
-                }
-                if old == ParticleClass::Mac {
-                    if new != ParticleClass::MixB {
-                        // Straight into the SPH-treated classes (a two-band jump, or its column
-                        // released): the grid first moves it by the steps it has not been
-                        // moved yet, and it starts from the grid's velocity there.
-                        if *lag > 0.0 {
-                            let vel = markers::midpoint(&sampler, *x, *lag);
-                            *x = markers::travel(grid, *x, vel, *lag).0;
-                        }
-                        *lag = 0.0;
-                        let u = sampler.velocity(x.as_dvec3()).as_vec3();
-                        (*v, *vh, *a) = (u, u, Vec3::ZERO);
+    let changed: usize =
+        p.x.par_iter_mut()
+            .zip(p.class.par_iter_mut())
+            .zip(p.p.par_iter_mut().zip(p.rho.par_iter_mut()))
+            .zip(p.drho.par_iter_mut().zip(c.in_sums.par_iter_mut()))
+            .zip(p.lag.par_iter_mut())
+            .zip(p.v.par_iter_mut().zip(p.v_half.par_iter_mut()))
+            .zip(p.a.par_iter_mut())
+            .with_min_len(4096)
+            .map(
+                |((((((x, class), (pr, rho)), (drho, inc)), lag), (v, vh)), a)| {
+                    let new = band.class_of(*x);
+                    *inc = new.in_sph_sums();
+                    let old = *class;
+                    if new == old {
+                        return 0;
                     }
-                    let pg = grid_pressure(grid, &t, *x);
-                    *pr = pg;
-                    *rho = t.density(pg);
-                    *drho = 0.0;
-                }
-                *class = new;
-                1
-            },
-        )
-        .sum();
+                    if old == ParticleClass::Mac {
+                        if new != ParticleClass::MixB {
+                            // Straight into the SPH-treated classes (a two-band jump, or its column
+                            // released): the grid first moves it by the steps it has not been
+                            // moved yet, and it starts from the grid's velocity there.
+                            if *lag > 0.0 {
+                                let vel = markers::midpoint(&sampler, *x, *lag);
+                                *x = markers::travel(grid, *x, vel, *lag).0;
+                            }
+                            *lag = 0.0;
+                            let u = sampler.velocity(x.as_dvec3()).as_vec3();
+                            (*v, *vh, *a) = (u, u, Vec3::ZERO);
+                        }
+                        let pg = grid_pressure(grid, &t, *x);
+                        *pr = pg;
+                        *rho = t.density(pg);
+                        *drho = 0.0;
+                    }
+                    *class = new;
+                    1
+                },
+            )
+            .sum();
     build_lists(&p.class, &mut c.mix, &mut c.markers, &mut c.list_starts);
     c.transitions = changed;
     changed

@@ -145,8 +145,6 @@ pub struct Coupling {
     pub nodes: nodes::Nodes,
     /// The per-column surface heights the band's rules read.
     pub surface: surface::SurfaceHeights,
-    /// Per column: the grid's fastest face velocity component, m/s (the band's reading).
-    pub grid_speeds: Vec<f32>,
     /// Per particle: takes part in SPH sums (every class but MAC); the neighbour grid's mask.
     pub in_sums: Vec<bool>,
     /// MIXA and MIXB particles of this step (indices).
@@ -166,16 +164,10 @@ pub struct Coupling {
 }
 
 impl Coupling {
-    pub fn new(
-        band: band::Band,
-        nodes: nodes::Nodes,
-        surface: surface::SurfaceHeights,
-    ) -> Self {
-        let (nx, nz) = band.columns();
+    pub fn new(band: band::Band, nodes: nodes::Nodes, surface: surface::SurfaceHeights) -> Self {
         Self {
             band,
             nodes,
-            grid_speeds: vec![0.0; nx * nz],
             surface,
             in_sums: Vec::new(),
             mix: Vec::new(),

@@ -3,10 +3,14 @@
 //!
 //! `s(i, k) = max { y_j : j in the column's pool } + Δ/2`, with `Δ` the particle spacing, where
 //! the pool is the column's liquid connected to the floor: its cells (the MAC mesh's, extended up
-//! to the container's top), counted from the floor, up to the first that holds fewer than a
-//! quarter of a full cell's particles, and that cell's own particles (the top layer of a surface
-//! inside it). Above that, a gap: a drop before its impact, spray, a raised cube, all SPH.
-//! Obstacles' cells count as full.
+//! to the container's top), counted from the floor, up to the first run of cells spanning `2h`
+//! that each hold fewer than a quarter of a full cell's particles, and the first of those cells'
+//! own particles (the top layer of a surface inside it). Above that, a gap: a drop before its
+//! impact, spray, a raised cube, all SPH. Obstacles' cells count as full. A gap thinner than the
+//! kernel's support is no gap to SPH; and where a cell holds two particles or so (cells of 1.25
+//! spacings), a single cell that happens to hold none in the middle of a pool read as its surface
+//! and, once the band released columns on the reading, released a coarse drop's pool at 0.2 m
+//! under its surface.
 //!
 //! Why the highest particle, not the column's volume: a cell 2.5 spacings wide holds 2 or 3
 //! lattice columns of particles along each axis, so the particles per unit height of a column
@@ -41,8 +45,10 @@ pub struct SurfaceHeights {
     rows: usize,
     origin: Vec3,
     inv_cell: f32,
-    /// A cell with fewer particles than this is a gap.
+    /// A cell with fewer particles than this is sparse.
     sparse: u32,
+    /// Sparse cells in a row that end the pool: as many as span `2h`.
+    gap: usize,
     half_spacing: f32,
 }
 
@@ -83,6 +89,7 @@ impl SurfaceHeights {
             origin,
             inv_cell: 1.0 / cell,
             sparse: ((0.25 * full).round() as u32).max(1),
+            gap: ((2.0 * layout.h / cell - 1e-4).ceil() as usize).max(1),
             half_spacing: 0.5 * spacing,
         }
     }
@@ -105,14 +112,30 @@ impl SurfaceHeights {
         for c in 0..nx * nz {
             let base = rows * c;
             let (mut highest, mut fast) = (f32::MIN, 0.0f32);
+            // The sparse cells met since the last full one (past the first), their highest
+            // particle and fastest squared speed: part of the pool if a full cell follows.
+            let (mut run, mut run_top, mut run_fast) = (0usize, f32::MIN, 0.0f32);
             for j in 0..rows {
                 let q = base + j;
                 if self.solid[q] {
                     continue;
                 }
-                highest = highest.max(self.top[q]);
-                fast = fast.max(self.fast[q]);
-                if self.count[q] < self.sparse {
+                if self.count[q] >= self.sparse {
+                    highest = highest.max(self.top[q]).max(run_top);
+                    fast = fast.max(self.fast[q]).max(run_fast);
+                    (run, run_top, run_fast) = (0, f32::MIN, 0.0);
+                    continue;
+                }
+                if run == 0 {
+                    // The top layer of a surface inside its cell.
+                    highest = highest.max(self.top[q]);
+                    fast = fast.max(self.fast[q]);
+                } else {
+                    run_top = run_top.max(self.top[q]);
+                    run_fast = run_fast.max(self.fast[q]);
+                }
+                run += 1;
+                if run >= self.gap {
                     break;
                 }
             }
@@ -200,5 +223,24 @@ mod tests {
         let s = heights(&layout(), 0.5, 0.01, &x);
         assert_eq!(s[3], 0.0);
         assert!((s[0] - 0.1).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_sparse_cell_thinner_than_the_kernel_does_not_end_the_pool() {
+        // Column 0's cells of row 3 (0.075–0.1 m) emptied in a pool 0.2 m deep.
+        let x: Vec<Vec3> = pool(|_, _| 0.2, &[])
+            .into_iter()
+            .filter(|p| !(p.x < 0.025 && p.z < 0.025 && (0.075..0.1).contains(&p.y)))
+            .collect();
+        // 2h = 0.048 m spans two cells: one empty cell is no gap.
+        let wide = Layout {
+            h: 0.024,
+            ..layout()
+        };
+        assert!((heights(&wide, 0.5, 0.01, &x)[0] - 0.2).abs() < 1e-5);
+        // 2h = 0.024 m fits in one cell: the empty cell is a gap, the pool ends under it.
+        let s = heights(&layout(), 0.5, 0.01, &x);
+        assert!((s[0] - 0.08).abs() < 1e-5, "{}", s[0]);
+        assert!((s[1] - 0.2).abs() < 1e-5);
     }
 }

@@ -295,29 +295,6 @@ impl MacGrid {
             * h3
     }
 
-    /// Per column `(i, k)` (0-based, `i + nx·k` in `out`): the largest velocity component on an
-    /// unknown face of the column's cells, or on the lower faces of its lowest cells, m/s (0 for
-    /// a column with none).
-    pub fn column_speeds(&self, out: &mut [f32]) {
-        let [nx, ny, nz] = self.n;
-        out.fill(0.0);
-        for k in 1..=nz {
-            for j in 0..=ny {
-                for i in 1..=nx {
-                    let n = self.index(i, j, k);
-                    let mut m = 0.0f64;
-                    for a in 0..3 {
-                        if self.face[a][n] == FLUID {
-                            m = m.max(self.vel[a][n].abs());
-                        }
-                    }
-                    let o = &mut out[(i - 1) + nx * (k - 1)];
-                    *o = o.max(m as f32);
-                }
-            }
-        }
-    }
-
     /// The power the moving lid puts into the liquid, per unit density, m⁵/s³: the wall's shear
     /// stress `ν (U − u)/(h/2)` on the top row's tangential faces (`u` their velocity, `h/2`
     /// under the lid) times the lid's velocity `U` and the face's area `h²`, summed. The scheme's

@@ -31,8 +31,9 @@ pub const BASE_COLUMNS: [&str; 14] = [
 
 /// The MAC grid's columns, after the base ones in runs with a grid (`mac`, `mixed`): pressure
 /// solver iterations and final relative residual in the step, `max |div u|` after the
-/// projection (1/s). Mixed runs add `class_changes` (particles that changed class) and
-/// `sph_treated_share` (SPH and MIXA particles over all).
+/// projection (1/s). Mixed runs add `class_changes` (particles that changed class),
+/// `sph_treated_share` (SPH and MIXA particles over all) and `released_columns` (columns the
+/// band has handed wholly to SPH).
 pub const GRID_COLUMNS: [&str; 3] = ["poisson_iterations", "poisson_residual", "max_divergence"];
 
 /// Mixed runs whose band follows the surface (`[mixed.follow]`) add, after `class_changes`: the
@@ -48,6 +49,7 @@ pub fn column_names(world: &World) -> Arc<[String]> {
     if let Some(c) = world.coupling() {
         names.push("class_changes".to_string());
         names.push("sph_treated_share".to_string());
+        names.push("released_columns".to_string());
         if c.layout().follow.is_some() {
             names.extend(BAND_COLUMNS.iter().map(|s| s.to_string()));
         }
@@ -102,6 +104,7 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
     if let Some(c) = world.coupling() {
         values.push(c.transitions as f64);
         values.push((counts[0] + counts[1]) as f64 / world.len().max(1) as f64);
+        values.push(c.band.released_columns() as f64);
         if c.layout().follow.is_some() {
             values.extend([
                 c.band.dropped_columns() as f64,

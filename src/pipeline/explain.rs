@@ -253,17 +253,13 @@ fn band_origin(w: &World) -> String {
     };
     let l = c.layout();
     let release = format!(
-        "; a column whose nodes the surface no longer covers, or whose grid liquid beside a \
-         released column moves faster than {:.3} m/s, is released to SPH; taken back when the \
-         surface covers it again and the liquid is calm",
+        "; a column whose deepest nodes the surface leaves, or that stands beside a released \
+         column while the run gains energy, is released to SPH; taken back when the surface \
+         covers it again and the liquid moves slower than {:.3} m/s",
         l.calm_speed
     );
     let Some(f) = l.follow else {
-        return format!(
-            "mixed: the limit fixed at l = {:.3} m while {:.3} m of liquid covers the nodes{release}",
-            l.limit,
-            l.cover()
-        );
+        return format!("mixed: the limit fixed at l = {:.3} m{release}", l.limit);
     };
     if let Some(t) = l.thickness {
         return format!(

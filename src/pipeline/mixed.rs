@@ -70,14 +70,13 @@ pub(crate) fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
     match stage {
         Band => {
             c.surface.measure(&p.x, &p.v);
-            mac.grid.column_speeds(&mut c.grid_speeds);
             let nodes = &c.nodes;
             // Before the nodes' first interpolation their fractions say nothing: 1 everywhere.
             let started = nodes.started();
             let read = Readings {
                 surface: &c.surface.heights,
                 liquid_speed: &c.surface.speeds,
-                grid_speed: &c.grid_speeds,
+                energy_rising: w.budget.rising(),
             };
             c.band.update(dt, read, |i, k, j| {
                 if started {

@@ -68,8 +68,8 @@ pub struct Layout {
     pub thickness: Option<f32>,
     /// The drop every column starts at, in cells (0 but for the thin band).
     pub start_drop: usize,
-    /// Below this speed the grid's liquid beside a released column is calm, m/s
-    /// ([`crate::coupling::band`], `[mixed] calm_speed`).
+    /// Below this speed the liquid is calm enough for the grid to take a released column back,
+    /// m/s ([`crate::coupling::band`], `[mixed] calm_speed`).
     pub calm_speed: f32,
 }
 
@@ -385,13 +385,6 @@ impl Layout {
         ((limit - y) / (2.0 * self.h)).clamp(0.0, 1.0)
     }
 
-    /// How much liquid a held column's nodes need over them, metres: `h` for a fixed or
-    /// following limit (the spiky kernel of a node that deep lies 97 % in liquid), and for the
-    /// thin band `thickness − 2h`, where its rule keeps them ([`crate::coupling::band`]).
-    pub fn cover(&self) -> f32 {
-        self.thickness.map_or(self.h, |t| t - 2.0 * self.h)
-    }
-
     /// Height of the node row `j` (the lowest prescribed row's centres), metres.
     pub fn node_height(&self) -> f64 {
         self.origin.y + (self.row as f64 - 0.5) * self.cell
@@ -417,7 +410,7 @@ impl Layout {
     }
 }
 
-/// The fraction of `sqrt(2 g H)` under which the grid's liquid counts as calm by default.
+/// The fraction of `sqrt(2 g H)` under which the liquid counts as calm by default.
 pub const CALM_FRACTION: f32 = 0.1;
 
 /// `[mixed] calm_speed`, or its default `CALM_FRACTION·sqrt(2 g H)` (`g` the declared gravity's

@@ -75,9 +75,8 @@ pub struct MixedParams {
     /// `2h` above the limit and `h` under the surface).
     #[serde(default)]
     pub thickness: Option<f32>,
-    /// The grid's liquid beside a released column (one the band hands wholly to SPH) counts as
-    /// calm below this speed, m/s: faster, that column is released too; and a released column
-    /// is taken back only while the liquid around it is slower. Default `0.1·sqrt(2 g H)`, `H`
+    /// A released column (one the band hands wholly to SPH) is taken back only while the liquid
+    /// over it and its neighbours moves slower than this, m/s. Default `0.1·sqrt(2 g H)`, `H`
     /// the initial surface's height above the floor.
     #[serde(default)]
     pub calm_speed: Option<f32>,
