@@ -12,8 +12,8 @@
 //! (`h = 1.2·S`), `--cells C` sets the MAC cell edge.
 //!
 //! Every 0.05 s it prints, per run, the potential energy over its start (`PE/PE0`, gravity's,
-//! from the floor), the total energy over its start (`E/E0`, kinetic plus gravity's plus the
-//! elastic energy of compression, as the energy budget counts it, [`macsph::budget`]) and the
+//! from the floor), the energy budget's energy over its start (`E/E0`: kinetic, gravity's and the
+//! elastic energy of compression over every particle, [`macsph::budget`]) and the
 //! surge front (the furthest particle along `+x` with a neighbour within `2h`); then per run the
 //! largest `|ΔPE/PE0|` from pure SPH, the largest front error relative to pure SPH's front while
 //! that is past the column and short of the far wall, the highest `E/E0`, its wall time a step
@@ -57,7 +57,7 @@ impl Run {
         let world = World::new(scene).unwrap_or_else(|e| panic!("{name}: {e}"));
         let floor = world.walls().container.min.y as f64;
         let pe0 = gravity_pe(&world, floor);
-        let e0 = energy(&world, floor);
+        let e0 = energy(&world);
         let mut run = Run {
             name: name.into(),
             world,
@@ -81,7 +81,7 @@ impl Run {
         self.rows.push([
             w.time(),
             gravity_pe(w, self.floor) / self.pe0,
-            energy(w, self.floor) / self.e0,
+            energy(w) / self.e0,
             front,
         ]);
         if probe && w.time() <= 0.3 + 1e-9 {
@@ -116,9 +116,9 @@ fn gravity_pe(w: &World, floor: f64) -> f64 {
     w.potential_energy() + g * floor * w.total_mass()
 }
 
-/// Kinetic plus gravity's (from the floor) plus elastic energy, J.
-fn energy(w: &World, floor: f64) -> f64 {
-    w.kinetic_energy() + gravity_pe(w, floor) + w.elastic_energy()
+/// The energy budget's energy (kinetic, gravity's and elastic over every particle), J.
+fn energy(w: &World) -> f64 {
+    w.energy_budget().energy()
 }
 
 /// The mean horizontal velocity of the particles within half a spacing of the plane

@@ -101,6 +101,8 @@ pub struct Band {
     released: usize,
     /// Per column: the lowest surface over it and its released neighbours, metres (scratch).
     low: Vec<f32>,
+    /// Per column: the lowest surface over it and its eight neighbours, metres (scratch).
+    lowest_around: Vec<f32>,
     /// Columns changed in the last update.
     pub changed: Vec<usize>,
     cell: f32,
@@ -137,6 +139,7 @@ impl Band {
             deepest: start,
             released: 0,
             low: vec![layout.surface; nx * nz],
+            lowest_around: vec![layout.surface; nx * nz],
             changed: Vec::new(),
             cell,
             inv_cell: 1.0 / cell,
@@ -209,25 +212,47 @@ impl Band {
         let far = 3.0 * self.reach * cell + square;
         for k in 0..nz {
             let row = &self.drop[k * nx..(k + 1) * nx];
-            for a in 0..ax {
-                let x = sq(a);
-                let mut best = (NONE, f32::INFINITY);
-                for (i, &m) in row.iter().enumerate() {
-                    if m == RELEASED {
-                        let d = (x - col(i)).abs();
-                        if d < best.1 {
-                            best = ((i + nx * k) as u32, d);
-                        }
-                    }
+            // Per column of the row, the nearest released column at or before it, then the
+            // nearest at or after it: a square's nearest is one of its column's two.
+            let mut before = NONE;
+            for (i, &m) in row.iter().enumerate() {
+                if m == RELEASED {
+                    before = i as u32;
                 }
-                self.near_x[a + ax * k] = best;
+                self.near_x[SUB * i + ax * k].0 = before;
+            }
+            let mut after = NONE;
+            for i in (0..nx).rev() {
+                if row[i] == RELEASED {
+                    after = i as u32;
+                }
+                let before = self.near_x[SUB * i + ax * k].0;
+                for a in SUB * i..SUB * (i + 1) {
+                    let x = sq(a);
+                    let dist = |c: u32| {
+                        if c == NONE {
+                            f32::INFINITY
+                        } else {
+                            (x - col(c as usize)).abs()
+                        }
+                    };
+                    let (db, da) = (dist(before), dist(after));
+                    self.near_x[a + ax * k] = match (db <= da, before, after) {
+                        (_, NONE, NONE) => (NONE, f32::INFINITY),
+                        (true, b, _) => (b + (nx * k) as u32, db),
+                        (false, _, c) => (c + (nx * k) as u32, da),
+                    };
+                }
             }
         }
         for b in 0..az {
             let z = sq(b);
+            // The rows whose centres may lie within `far` of the square's centre.
+            let lo = ((z - far) / cell - 0.5).floor().max(0.0) as usize;
+            let hi = (((z + far) / cell - 0.5).ceil().max(0.0) as usize).min(nz - 1);
             for a in 0..ax {
                 let mut best = (NONE, far);
-                for k in 0..nz {
+                for k in lo..=hi {
                     let dz = (z - col(k)).abs();
                     if dz >= best.1 {
                         continue;
@@ -390,8 +415,9 @@ impl Band {
     /// - following (`[mixed.follow]`): it drops one cell when the fraction at its nodes is below
     ///   `lower_below`; it rises one cell when the fraction at the cell above its nodes has stayed
     ///   at or above `raise_above` for `hold` seconds;
-    /// - thin (`[mixed] thickness = t`): it drops as soon as its limit lies above `S − t`, at once
-    ///   to the first cell under it, and rises one cell after its limit has lain more than a cell
+    /// - thin (`[mixed] thickness = t`), with `S` here the lowest surface over the column and its
+    ///   eight neighbours: it drops as soon as its limit lies above `S − t`, at once to the first
+    ///   cell under it, and rises one cell after its limit has lain more than a cell
     ///   below it for `hold` seconds: the limit stays between `S − t − cell` and `S − t` while the
     ///   surface rises less than a cell per `hold`, and never above `S − t`, so the nodes (`2h`
     ///   above the limit) stay at least `t − 2h` under it.
@@ -409,12 +435,15 @@ impl Band {
         for k in 0..nz {
             for i in 0..nx {
                 let c = i + nx * k;
-                let low = self
-                    .around(i, k)
-                    .filter(|&n| self.drop[n] == RELEASED)
-                    .map(|n| read.surface[n])
-                    .fold(read.surface[c], f32::min);
+                let (mut low, mut lowest) = (read.surface[c], read.surface[c]);
+                for n in self.around(i, k) {
+                    lowest = lowest.min(read.surface[n]);
+                    if self.drop[n] == RELEASED {
+                        low = low.min(read.surface[n]);
+                    }
+                }
                 self.low[c] = low;
+                self.lowest_around[c] = lowest;
             }
         }
         let lay = self.layout;
@@ -455,7 +484,7 @@ impl Band {
                 }
             } else if let Some(t) = lay.thickness {
                 // The drop, in cells, that puts the limit exactly `t` under the surface.
-                let want = (lay.limit - (surface - t)) * self.inv_cell;
+                let want = (lay.limit - (self.lowest_around[c] - t)) * self.inv_cell;
                 if want > m as f32 && m < max {
                     // As deep as the surface asks at once: a neck that breaks under a raised
                     // blob drops the surface by several cells in a step.
@@ -927,5 +956,46 @@ mod tests {
         }
         assert_eq!(b.released_columns(), 0);
         assert_eq!(b.limit_at(centre(2, 2, 0.05)), 0.15);
+    }
+
+    #[test]
+    fn the_sideways_depth_is_the_distance_beyond_the_nearest_released_reach_within_a_square() {
+        let mut b = band(3);
+        // Three dry columns, scattered, released.
+        let surface = surface_with_dry(&[(0, 5), (5, 0), (2, 3)]);
+        let read = Readings {
+            surface: &surface,
+            ..deep()
+        };
+        b.update(1e-3, read, |_, _, _| 1.0);
+        let (cell, reach, y) = (0.025f32, 0.024f32, 0.02f32);
+        let n = 240;
+        for kz in 0..n {
+            for kx in 0..n {
+                let x = Vec3::new(
+                    (kx as f32 + 0.5) / n as f32 * 0.15,
+                    y,
+                    (kz as f32 + 0.5) / n as f32 * 0.15,
+                );
+                let beyond = (0..36)
+                    .filter(|&c| b.is_released(c % 6, c / 6))
+                    .map(|c| {
+                        let cx = ((c % 6) as f32 + 0.5) * cell;
+                        let cz = ((c / 6) as f32 + 0.5) * cell;
+                        (x.x - cx).abs().max((x.z - cz).abs()) - reach
+                    })
+                    .fold(f32::INFINITY, f32::min);
+                let got = b.limit_at(x);
+                if beyond < -cell / SUB as f32 {
+                    assert_eq!(got, f32::NEG_INFINITY, "{x:?} within reach");
+                } else if beyond > cell / SUB as f32 && beyond < 0.05 {
+                    let want = 0.15f32.min(y + beyond);
+                    assert!(
+                        (got - want).abs() <= cell / SUB as f32 + 1e-6,
+                        "{x:?}: limit {got}, the distance beyond the reach gives {want}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -5,9 +5,8 @@
 //!   and the inverse of eq. 6), so its new SPH neighbours see it in the state they are in; one
 //!   that enters the SPH-treated classes at once (its column released, or a two-band jump) is
 //!   first moved by the grid through the steps since its last move ([`markers::MARKER_CADENCE`])
-//!   and takes the grid's velocity there: left behind, a collapsing column's markers came back
-//!   as SPH particles up to 7 steps' fall too high, and its energy rose by 0.25 % as it
-//!   released;
+//!   and takes the grid's velocity there, or it would enter SPH up to seven steps behind the
+//!   liquid around it, at a velocity as old;
 //! - an SPH-treated particle sinking into MIXB keeps its own pressure and density for this
 //!   step's SPH sums (they are the old values the paper asks for); the grid's replace them after
 //!   the SPH step;
