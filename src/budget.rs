@@ -155,7 +155,7 @@ impl EnergyBudget {
         self.excess - self.lowest
     }
 
-    /// Whether the run is gaining energy: its rise above a fifth of the tolerance, well above
+    /// Whether the run is gaining energy: its rise above half the tolerance, well above
     /// leap-frog's wobble (the hard cases' largest excess is 6·10⁻⁵).
     pub fn rising(&self) -> bool {
         self.rise() > RISING * ENERGY_TOLERANCE

@@ -45,7 +45,9 @@ fn run(name: &str, mode: Mode) -> Run {
     };
     let mut next = SAMPLE;
     while world.time() < UNTIL - 1e-9 {
-        world.step().unwrap_or_else(|e| panic!("{name} ({mode:?}): {e}"));
+        world
+            .step()
+            .unwrap_or_else(|e| panic!("{name} ({mode:?}): {e}"));
         r.highest_energy = r.highest_energy.max(world.energy_budget().energy() / e0);
         if world.time() >= next - 1e-9 {
             r.pe.push(pe(&world) / pe0);

@@ -273,7 +273,9 @@ fn mixed_splash() -> Splash {
                 s.highest_marker = s.highest_marker.max(p.x[i].y);
             }
         }
-        s.released = s.released.max(w.coupling().unwrap().band.released_columns());
+        s.released = s
+            .released
+            .max(w.coupling().unwrap().band.released_columns());
     });
     s.drop_markers = marked.iter().filter(|&&m| m).count();
     eprintln!(

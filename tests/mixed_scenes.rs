@@ -220,17 +220,19 @@ fn coarse_thin(name: &str) -> World {
     })
 }
 
-/// How far each column's limit lies from the band's own reading of its surface less the
-/// thickness ([`macsph::coupling::surface`]), at every step. At the columns whose limit is their
+/// How far each column's limit lies from the band's own reading of the surface less the
+/// thickness ([`macsph::coupling::surface`]; the thin rule reads the lowest surface over the
+/// column and its eight neighbours), at every step. At the columns whose limit is their
 /// own (not held down by a neighbour one cell deeper: no column may be more than a cell above a
 /// neighbour, so round a crater's steep walls the band is thicker; nor at either end of the
-/// mesh: a crest above its top is simply SPH, the limit cannot go under its lowest row): how
-/// long a column lay more than a cell under its surface less the thickness without rising. The
+/// mesh: a crest above its top is simply SPH, the limit cannot go under its lowest row; nor at
+/// a released column, which has no limit until its liquid is calm): how
+/// long a column lay more than a cell under that surface less the thickness without rising. The
 /// band's rule rises such a column a cell once it has lain there for the hold; the reading can
 /// jump by more than a cell in one step (a cell above the pool's top passing a quarter of its
 /// particles), so a column may lag by more than a cell, but never for longer than the hold.
-/// Over every column but those at the lowest row: the largest offset (how much thinner than the
-/// thickness the band ever was). Against an independent gauge, see `tests/standing_wave.rs`.
+/// Over every column but those at the lowest row: the largest offset from its own surface less
+/// the thickness (how much thinner than the thickness the band ever was). Against an independent gauge, see `tests/standing_wave.rs`.
 struct Riding {
     /// The checks of the columns' own limits end at this time, seconds.
     until: f64,
@@ -288,14 +290,27 @@ impl Riding {
             for i in 0..nx {
                 let q = i + nx * k;
                 let m = c.band.drop_of(i, k);
-                let off = c.band.column_limit(i, k) - (surface[q] - t);
+                // The thin rule's surface: the lowest over the column and its eight neighbours.
+                let mut low = surface[q];
+                for dk in -1i64..=1 {
+                    for di in -1i64..=1 {
+                        let (a, b) = (i as i64 + di, k as i64 + dk);
+                        if a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < nz {
+                            low = low.min(surface[a as usize + nx * b as usize]);
+                        }
+                    }
+                }
+                let off = c.band.column_limit(i, k) - (low - t);
+                let off_own = c.band.column_limit(i, k) - (surface[q] - t);
                 let moved = m != self.last_drop[q];
                 self.last_drop[q] = m;
-                if m == max_drop {
+                // At the deepest drop the limit cannot go lower; a released column has none (it
+                // is taken back by the release's own rule, once its liquid is calm).
+                if m == max_drop || c.band.is_released(i, k) {
                     self.lagged[q] = 0.0;
                     continue;
                 }
-                self.hi_all = self.hi_all.max(off);
+                self.hi_all = self.hi_all.max(off_own);
                 let mut deeper = false;
                 for (di, dk) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
                     let (a, b) = (i as i64 + di, k as i64 + dk);

@@ -81,9 +81,19 @@ pub struct Nodes {
     pub fraction: Vec<f32>,
     /// Per node: the walls' share `Σ_b (ψ_b/ρ0) W_qb` of the fraction (the walls do not move).
     wall_fraction: Vec<f32>,
+    /// Per node: steps since its cell became prescribed, up to [`EASE_STEPS`].
+    age: Vec<u8>,
     /// Whether `values` hold a first interpolation.
     started: bool,
 }
+
+/// Steps over which a node whose cell has just become prescribed moves from the grid's state to
+/// the SPH values: its blend weight is `φ·min(1, (age + 1)/EASE_STEPS)`. Taken at once, the
+/// difference between the two, over one step, is an impulse the projection turns into pressure
+/// (`p ~ ρ·Δv·L/dt`): on the coarse cubes a column released in the pool raised the grid's
+/// pressure at the floor from 3 to 12 kPa in one step, and the MIXB particles that took it
+/// started an acoustic shock through the SPH band.
+pub const EASE_STEPS: u8 = 20;
 
 impl Nodes {
     /// Every cell of `grid` that `band` can make a node, with the walls' share of its liquid
@@ -151,6 +161,7 @@ impl Nodes {
             cell: grid.cell_size() as f32,
             fraction: vec![1.0; n],
             wall_fraction,
+            age: vec![EASE_STEPS; n],
             started: false,
         };
         me.set_active(band, grid);
@@ -269,6 +280,7 @@ impl Nodes {
                             grid.velocity_at(self.face_point(x, 2 * a + 1).as_dvec3())[a];
                     }
                     self.values[q] = value;
+                    self.age[q] = 0;
                 }
             }
             grid.set_column_top(i + 1, k + 1, from);
@@ -359,7 +371,12 @@ impl Nodes {
                 });
                 let phi = (sw + me.wall_fraction[q]).min(1.0);
                 *frac = sw + me.wall_fraction[q];
-                let w = if started { phi as f64 } else { 1.0 };
+                let ease = (me.age[q] as f64 + 1.0) / EASE_STEPS as f64;
+                let w = if started {
+                    phi as f64 * ease.min(1.0)
+                } else {
+                    1.0
+                };
                 let blend = |old: f64, new: f64| old + (new - old) * w;
                 if sw > 0.0 {
                     let v = Vec3::from(sv / sw).as_dvec3();
@@ -384,6 +401,9 @@ impl Nodes {
             });
         self.values = values;
         self.fraction = fraction;
+        for a in self.age.iter_mut() {
+            *a = (*a + 1).min(EASE_STEPS);
+        }
         self.started = true;
         let step_up = body_accel.y * grid.cell_size();
         for (q, (node, value)) in self.nodes.iter().zip(&self.values).enumerate() {
