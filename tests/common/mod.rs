@@ -139,14 +139,23 @@ pub fn column_gauges(world: &World) -> Vec<macsph::gauge::Gauge> {
 }
 
 /// How far each column's limit lies from `surface − thickness` (limit minus that, metres), with
-/// the surface read by `gauges` ([`column_gauges`]); in column order.
+/// the surface the thin rule rides (the lowest over the column and its eight neighbours) read by
+/// `gauges` ([`column_gauges`]); in column order.
 pub fn thin_band_offsets(world: &World, gauges: &[macsph::gauge::Gauge]) -> Vec<f32> {
     let c = world.coupling().expect("a mixed world");
     let t = c.layout().thickness.expect("a thin band");
-    let (nx, _) = c.band.columns();
-    gauges
-        .iter()
-        .enumerate()
-        .map(|(q, g)| c.band.column_limit(q % nx, q / nx) - (world.gauge_height(g) - t))
+    let (nx, nz) = c.band.columns();
+    let height: Vec<f32> = gauges.iter().map(|g| world.gauge_height(g)).collect();
+    (0..nx * nz)
+        .map(|q| {
+            let (i, k) = (q % nx, q / nx);
+            let mut low = height[q];
+            for kk in k.saturating_sub(1)..=(k + 1).min(nz - 1) {
+                for ii in i.saturating_sub(1)..=(i + 1).min(nx - 1) {
+                    low = low.min(height[ii + nx * kk]);
+                }
+            }
+            c.band.column_limit(i, k) - (low - t)
+        })
         .collect()
 }
