@@ -780,19 +780,28 @@ mod tests {
             .collect()
     }
 
+    /// A band of [`band`]`(3)` updated `updates` times over a pool with the columns `dry` dry,
+    /// the liquid still and the run not gaining energy.
+    fn dry_band(dry: &[(usize, usize)], updates: usize) -> Band {
+        let mut b = band(3);
+        let surface = surface_with_dry(dry);
+        for _ in 0..updates {
+            let read = Readings {
+                surface: &surface,
+                ..deep()
+            };
+            b.update(1e-3, read, |_, _, _| 1.0);
+        }
+        b
+    }
+
     #[test]
     fn a_dry_column_is_released_and_its_neighbours_the_step_after_and_hold_no_grid() {
-        let mut b = band(3);
-        let surface = surface_with_dry(&[(0, 0)]);
-        let read = Readings {
-            surface: &surface,
-            ..deep()
-        };
-        b.update(1e-3, read, |_, _, _| 1.0);
+        let b = dry_band(&[(0, 0)], 1);
         assert_eq!(b.released_columns(), 1);
         assert!(b.is_released(0, 0));
         // Its neighbours' fluid would stand beside its prescribed cells, over no liquid.
-        b.update(1e-3, read, |_, _, _| 1.0);
+        let b = dry_band(&[(0, 0)], 2);
         for k in 0..6 {
             for i in 0..6 {
                 let released = i <= 1 && k <= 1;
@@ -818,14 +827,7 @@ mod tests {
 
     #[test]
     fn beside_a_released_column_the_layers_run_sideways() {
-        let mut b = band(3);
-        let surface = surface_with_dry(&[(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (0, 5)]);
-        let read = Readings {
-            surface: &surface,
-            ..deep()
-        };
-        b.update(1e-3, read, |_, _, _| 1.0);
-        b.update(1e-3, read, |_, _, _| 1.0);
+        let b = dry_band(&[(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (0, 5)], 2);
         // Columns 0 and 1 released along the x_min wall; column 2's centre lies at 0.0625 m.
         assert!(b.is_released(1, 3) && !b.is_released(2, 3));
         let (h, reach) = (0.012, 0.024);
@@ -845,14 +847,7 @@ mod tests {
 
     #[test]
     fn a_released_column_leaves_its_neighbours_drops_alone() {
-        let mut b = band(3);
-        let surface = surface_with_dry(&[(0, 0)]);
-        let read = Readings {
-            surface: &surface,
-            ..deep()
-        };
-        b.update(1e-3, read, |_, _, _| 1.0);
-        b.update(1e-3, read, |_, _, _| 1.0);
+        let b = dry_band(&[(0, 0)], 2);
         // No staircase down to a released column: its neighbours at (2, 0) hold at l.
         assert_eq!(b.drop_of(2, 0), 0);
         assert_eq!(b.deepest(), 0);
@@ -960,14 +955,8 @@ mod tests {
 
     #[test]
     fn the_sideways_depth_is_the_distance_beyond_the_nearest_released_reach_within_a_square() {
-        let mut b = band(3);
         // Three dry columns, scattered, released.
-        let surface = surface_with_dry(&[(0, 5), (5, 0), (2, 3)]);
-        let read = Readings {
-            surface: &surface,
-            ..deep()
-        };
-        b.update(1e-3, read, |_, _, _| 1.0);
+        let b = dry_band(&[(0, 5), (5, 0), (2, 3)], 1);
         let (cell, reach, y) = (0.025f32, 0.024f32, 0.02f32);
         let n = 240;
         for kz in 0..n {
