@@ -9,6 +9,9 @@
 //! `cargo bench --bench effect_cost [-- ROUNDS STEPS]` (defaults 40 rounds of 1 step each,
 //! after 10 warm-up steps).
 
+mod shared;
+use shared::median;
+
 use std::path::Path;
 use std::time::Instant;
 
@@ -21,12 +24,6 @@ struct Variant {
     world: World,
     step_ms: Vec<f64>,
     stage_ms: Vec<Vec<f64>>,
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
 }
 
 fn mean(v: &[f64]) -> f64 {

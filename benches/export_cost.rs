@@ -5,6 +5,9 @@
 //! `cargo bench --bench export_cost [-- SECONDS ROUNDS]` (default 0.08 s of simulated time,
 //! three frames, and 3 rounds).
 
+mod shared;
+use shared::median;
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -69,16 +72,6 @@ fn one_run(until: f64, export: Option<ExportOptions>) -> Outcome {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    if v.len().is_multiple_of(2) {
-        0.5 * (v[m - 1] + v[m])
-    } else {
-        v[m]
-    }
-}
-
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -112,9 +105,9 @@ fn main() {
             last.push(o);
         }
     }
-    let base = median(walls[0].clone());
+    let base = median(&walls[0]);
     for (k, (label, _)) in variants.iter().enumerate() {
-        let m = median(walls[k].clone());
+        let m = median(&walls[k]);
         let o = &last[k];
         println!(
             "{label}: {m:.2} s wall (median of {rounds}), {} frames, {:+.1} % over recording \

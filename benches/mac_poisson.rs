@@ -11,6 +11,9 @@
 //! `MAC_BENCH_SOR_CAP=20000` caps SOR's iterations; a capped run is extrapolated from its
 //! measured convergence rate and marked so).
 
+mod shared;
+use shared::median;
+
 use glam::{DVec3, Vec3};
 use macsph::geometry::Aabb;
 use macsph::mac::{MacGrid, MacParams, PoissonSolver};
@@ -27,11 +30,6 @@ fn rough(x: DVec3, salt: u64) -> f64 {
     k ^= k >> 29;
     k = k.wrapping_mul(0xbf58476d1ce4e5b9);
     ((k >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    v[v.len() / 2]
 }
 
 struct Row {
@@ -67,8 +65,8 @@ fn bench(n: usize, solver: PoissonSolver, omega: f64, runs: usize, cap: usize) -
     }
     let st = last.unwrap();
     let (mut solve_ms, mut iterations, mut extrapolated) =
-        (median(&mut solve), st.poisson_iterations, false);
-    let mut step_ms = median(&mut step);
+        (median(&solve), st.poisson_iterations, false);
+    let mut step_ms = median(&step);
     if !st.poisson_converged {
         // Residual after `it` iterations ≈ ρ^it: iterations to 1e-6 from the measured rate.
         let rate = st.poisson_residual.ln() / iterations as f64;

@@ -11,6 +11,9 @@
 //! `cargo bench --bench panel_cost [-- SCENE ROUNDS STEPS]` (defaults `scenes/cubes_coarse.toml`,
 //! 21 rounds of 40 steps, after 20 warm-up steps).
 
+mod shared;
+use shared::median;
+
 use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::path::Path;
@@ -40,12 +43,6 @@ const KINDS: [(Kind, &str); 4] = [
     (Kind::PanelNoPage, "control + panel, no page open"),
     (Kind::PanelOnePage, "control + panel, one page open"),
 ];
-
-fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
 
 /// A page: reads the event stream on its own thread until told to stop.
 struct Page {

@@ -23,6 +23,9 @@
 //!
 //! `cargo bench --bench peer_splishsplash [-- ROUNDS STEPS]` (default 4 rounds of 200 steps).
 
+mod shared;
+use shared::median;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -38,11 +41,6 @@ const ROUNDS: usize = 4;
 const STEPS: usize = 200;
 /// The peer's fixed time step, s (as measured in issue 21).
 const PEER_DT: f64 = 0.0004;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
 
 /// The peer's scene for macsph's: same container, same block, radius half the spacing.
 fn peer_scene(scene: &Scene, dir: &Path) -> PathBuf {
@@ -195,7 +193,10 @@ fn main() {
         }
         println!("  (load {:.1})", load());
     }
-    println!("macsph median {:.3} M particle-steps/s", median(ours) / 1e6);
+    println!(
+        "macsph median {:.3} M particle-steps/s",
+        median(&ours) / 1e6
+    );
     if !ratios.is_empty() {
         let (lo, hi) = (
             ratios.iter().cloned().fold(f64::INFINITY, f64::min),
@@ -204,8 +205,8 @@ fn main() {
         println!(
             "SPlisHSPlasH median {:.3} M particle-steps/s; ratio macsph / SPlisHSPlasH: median \
              {:.3} of {} rounds (min {lo:.3}, max {hi:.3})",
-            median(theirs) / 1e6,
-            median(ratios.clone()),
+            median(&theirs) / 1e6,
+            median(&ratios),
             ratios.len()
         );
     }

@@ -6,6 +6,9 @@
 //!
 //! `cargo bench --bench sph_scaling [-- N…]` (edge counts; default `22 46 100`).
 
+mod shared;
+use shared::median;
+
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
@@ -17,11 +20,6 @@ const WARMUP_STEPS: usize = 5;
 const RUNS: usize = 3;
 /// Particle-steps per timed run (the steps of a run are this over the particle count, at least 3).
 const WORK_PER_RUN: usize = 5_000_000;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
 
 /// Resident memory of this process, bytes (Linux `/proc/self/status`; 0 where it is missing).
 fn resident_bytes() -> u64 {
@@ -77,7 +75,7 @@ fn one(n: usize) {
         "{n:>4}³ {fluid:>8} fluid {walls:>7} wall particles  {:>6.3} M particle-steps/s (median of \
          {RUNS} x {steps} steps; min {:.3}, max {:.3})  {:>6.0} bytes per fluid particle, walls \
          included ({:.0} MiB)",
-        median(rates.clone()) / 1e6,
+        median(&rates) / 1e6,
         rates.iter().cloned().fold(f64::INFINITY, f64::min) / 1e6,
         rates.iter().cloned().fold(0.0, f64::max) / 1e6,
         added as f64 / fluid as f64,

@@ -2,6 +2,9 @@
 //! `scenes/bench_block.toml` (64 000 particles at rest in a closed box), median of several
 //! timed runs, with the density error each run holds. `cargo bench --bench sph_throughput`.
 
+mod shared;
+use shared::median;
+
 use std::path::Path;
 use std::time::Instant;
 
@@ -11,11 +14,6 @@ use macsph::world::World;
 const WARMUP_STEPS: usize = 30;
 const RUNS: usize = 5;
 const STEPS_PER_RUN: usize = 40;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
 
 fn bench(scene: &str) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -48,10 +46,10 @@ fn bench(scene: &str) {
         "{:<18} {:>7} particles  {:>6.3} M particle-steps/s (median of {RUNS} x {STEPS_PER_RUN} steps; min {:.3}, max {:.3})  {:.2} ms/step  dt {:.2e} s  max density error {:.3} %",
         world.scene().name,
         world.len(),
-        median(rates.clone()) / 1e6,
+        median(&rates) / 1e6,
         rates.iter().cloned().fold(f64::INFINITY, f64::min) / 1e6,
         rates.iter().cloned().fold(0.0, f64::max) / 1e6,
-        median(step_ms),
+        median(&step_ms),
         world.dt(),
         max_err * 100.0
     );
@@ -59,7 +57,7 @@ fn bench(scene: &str) {
         println!(
             "    stage {:<11} {:>8.3} ms (median)",
             s.stage.name(),
-            median(stage_ms[k].clone())
+            median(&stage_ms[k])
         );
     }
 }

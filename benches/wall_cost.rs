@@ -12,6 +12,9 @@
 //!
 //! `cargo bench --bench wall_cost [-- ROUNDS STEPS]` (default 9 rounds of 20 steps).
 
+mod shared;
+use shared::median;
+
 use std::path::Path;
 use std::time::Instant;
 
@@ -21,11 +24,6 @@ use macsph::sph::grid::NeighbourGrid;
 use macsph::world::World;
 
 const WARMUP_STEPS: usize = 20;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
 
 /// `steps` steps: (ms a step, ms a step in the stage `stage`).
 fn run(world: &mut World, steps: usize, stage: usize) -> (f64, f64) {
@@ -80,14 +78,14 @@ fn bench(name: &str, rounds: usize, steps: usize) {
          without; walls {:.1} % of the step (median of {rounds} rounds of {steps} steps; \
          min {:.1}, max {:.1}); stage {stage_name}: {:.3} / {:.3} ms, walls {:.1} % of it",
         world.scene().name,
-        median(with),
-        median(without),
-        100.0 * median(share.clone()),
+        median(&with),
+        median(&without),
+        100.0 * median(&share),
         100.0 * share.iter().cloned().fold(f64::INFINITY, f64::min),
         100.0 * share.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        median(stage_with),
-        median(stage_without),
-        100.0 * median(stage_share),
+        median(&stage_with),
+        median(&stage_without),
+        100.0 * median(&stage_share),
     );
 }
 
