@@ -16,16 +16,8 @@
 //! grid's, out of the values the grid is given. The grid takes the interface's normal velocity
 //! at the centres of row `j`'s lower faces, half a cell under the nodes ([`crate::coupling::nodes`]); their
 //! supports may reach up to half a cell further down, into the top of MIXA, where the kernel's
-//! weights are smallest. Asking the faces too to be `2h` above `l` raises the mesh a row in some
-//! layouts: on the cubes (row 8 instead of 7) the nodes came 0.025 m nearer the surface, the band
-//! dropped 112 columns instead of 56 in the first 0.3 s, and the speed-up fell from 1.58× to
-//! 1.53×. With the nodes at `l` (MIXA in their support), the
-//! coarse drop (`tests/mixed_scenes.rs`) grew a jet in a corner column after 1 s: the grid took
-//! the column's upward velocity from the nodes, moved the MIXB particles under it up, the MIXA
-//! particles above were squeezed to 5× the hydrostatic pressure and pushed themselves off the
-//! MIXB particles (which do not yield), faster again at the nodes; node velocities reached 3 m/s
-//! and the kinetic energy rose by about 3 J in 0.1 s. With the nodes `2h` above `l` the same run keeps
-//! dissipating (7.3 J lost by 2 s, pure SPH 8.1 J).
+//! weights are smallest. Why the nodes and not the faces, and why not nearer `l`: docs/model.md
+//! (Nodes).
 //! Rows below `j` are fluid and hold the MAC bulk, the MIXB and MIXA bands and the bottom of the
 //! SPH band. This is the layout of every column while the band is flat; a band that follows the
 //! surface ([`crate::coupling::band`]) shifts a column's limit, bands and node row down together, whole
