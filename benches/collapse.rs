@@ -2,7 +2,7 @@
 //! moves, does the mixed model fall as pure SPH does, and does any run gain energy?
 //!
 //! `cargo bench --bench collapse -- [SCENE] [--until T] [--spacing S] [--cells C]
-//! [--depth D] [--thickness T1,T2,…] [--only NAME]`
+//! [--depth D1,D2,…] [--thickness T1,T2,…] [--only NAME] [--probe]`
 //!
 //! Runs `SCENE` (default `collapse.toml`) in pure SPH, in `mixed` with the scene's own
 //! `[mixed]` table, with a fixed limit `D` m under the initial surface for every depth of

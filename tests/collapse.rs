@@ -1,12 +1,13 @@
 //! The mixed model where the bulk itself moves: a column 0.6 × 0.6 × 0.4 m collapsing into a
 //! 2 m tank (spacing 0.04 m), in `mixed` with a fixed limit (`scenes/collapse.toml`) and with
-//! the thin band (`scenes/collapse_thin.toml`), against the same column in pure SPH. Through the first second:
+//! the thin band (`scenes/collapse_thin.toml`), against the same column in pure SPH. Through
+//! the first second:
 //! - the potential energy over its start within 0.03 of pure SPH's at every 0.05 s;
 //! - the surge front within 5 % of pure SPH's while it crosses the tank;
 //! - the energy (the budget's: kinetic, gravity's, elastic) never above its start by 0.1 %.
 //!
-//! Before the grid handed the moving liquid to SPH, the fixed limit kept 84 % of the potential
-//! energy at 0.6 s against pure SPH's 40 % and the thin band gained 6 % (docs/validation.md).
+//! A grid that holds the column up misses the first bar by an order of magnitude
+//! (docs/validation.md, the collapsing column).
 
 mod common;
 

@@ -329,46 +329,57 @@ fn splash_carries_mac_markers_up_through_the_interface_in_mixed_mode() {
     );
 }
 
-/// Run a collapsing column in mixed mode (stable, as every case) and return the most columns it
-/// released at once and the fewest SPH-treated particles at a step after 0.3 s, when the surge
-/// has crossed the tank: the grid must hand the moving liquid to SPH.
-fn mixed_collapse(name: &str) -> (usize, usize) {
-    let (mut released, mut fewest_treated) = (0, usize::MAX);
+/// What a collapsing column in mixed mode did (stable, as every case): the most columns it
+/// released at once, and the fewest SPH-treated particles at a step after 0.3 s (when the surge
+/// has crossed the tank) against all of them.
+struct Collapse {
+    released: usize,
+    fewest_treated: usize,
+    particles: usize,
+}
+
+fn mixed_collapse(name: &str) -> Collapse {
+    let mut r = Collapse {
+        released: 0,
+        fewest_treated: usize::MAX,
+        particles: 0,
+    };
     run_case(name, None, Span::Until(1.0), |w| {
         let c = w.coupling().expect("a mixed run");
-        released = released.max(c.band.released_columns());
+        r.released = r.released.max(c.band.released_columns());
+        r.particles = w.len();
         if w.time() > 0.3 {
             let n = w.class_counts();
-            fewest_treated = fewest_treated.min(n[0] + n[1]);
+            r.fewest_treated = r.fewest_treated.min(n[0] + n[1]);
         }
     });
-    (released, fewest_treated)
+    r
+}
+
+/// The grid hands the whole surge to SPH: after 0.3 s every particle is SPH-treated.
+fn assert_the_surge_is_sph(name: &str) {
+    let r = mixed_collapse(name);
+    assert!(r.released > 0, "{name}: no column released");
+    assert_eq!(
+        r.fewest_treated, r.particles,
+        "{name}: the moving liquid stays with SPH after 0.3 s"
+    );
 }
 
 #[test]
 fn column_collapsing_in_mixed_mode_with_a_fixed_limit() {
-    let (released, treated) = mixed_collapse("mixed_collapse.toml");
-    assert!(released > 0, "no column released");
-    assert_eq!(
-        treated, 2250,
-        "the moving liquid stays with SPH after 0.3 s"
-    );
+    assert_the_surge_is_sph("mixed_collapse.toml");
 }
 
 #[test]
 fn column_collapsing_in_mixed_mode_with_the_thin_band() {
-    let (released, treated) = mixed_collapse("mixed_collapse_thin.toml");
-    assert!(released > 0, "no column released");
-    assert_eq!(
-        treated, 2250,
-        "the moving liquid stays with SPH after 0.3 s"
-    );
+    assert_the_surge_is_sph("mixed_collapse_thin.toml");
 }
 
 #[test]
 fn column_collapsing_onto_an_obstacle_in_mixed_mode() {
-    let (released, _) = mixed_collapse("mixed_collapse_obstacle.toml");
-    assert!(released > 0, "no column released");
+    let r = mixed_collapse("mixed_collapse_obstacle.toml");
+    assert!(r.released > 0, "no column released");
 }
 
 #[test]

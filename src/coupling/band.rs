@@ -409,8 +409,8 @@ impl Band {
     /// of the last node update. The columns that changed are left in [`Band::changed`].
     ///
     /// Every layout first releases the columns that cannot be held under the surface, or stand
-    /// beside a released one while the run gains energy, and takes back those the surface has covered again (see the
-    /// module documentation). Then a held column moves by its layout's rule:
+    /// beside a released one while the run gains energy, and takes back those the surface has
+    /// covered again (see the module documentation). Then a held column moves by its layout's rule:
     /// - fixed (`limit`/`depth` alone): never;
     /// - following (`[mixed.follow]`): it drops one cell when the fraction at its nodes is below
     ///   `lower_below`; it rises one cell when the fraction at the cell above its nodes has stayed

@@ -2,8 +2,8 @@
 //! the band under the free surface, and the MIXA and MIXB layers couple them.
 //!
 //! reorder → band (columns follow the surface, are released or taken back) → classify by
-//! height → neighbours → (shepard) → pressure (eq. 6) → (normals) → timestep → nodes: grid ← SPH at the fixed nodes (eq. 9) →
-//! MAC step (beside the far share of the neighbour pass) → MIXB ← grid (eq. 10) and the MAC
+//! height → neighbours → (shepard) → pressure (eq. 6) → (normals) → timestep → nodes: grid ←
+//! SPH at the fixed nodes (eq. 9) → MAC step (beside the far share of the neighbour pass) → MIXB ← grid (eq. 10) and the MAC
 //! part of the MIXA blend (eq. 11) → sph_forces (the share near MIXB) → (gravity) → (forces) →
 //! (xsph) → integrate (eq. 8) → SPH part of the MIXA blend (eq. 11) → markers moved by the
 //! grid → MIXB pressure from the grid → walls → checks
