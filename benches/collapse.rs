@@ -13,7 +13,7 @@
 //!
 //! Every 0.05 s it prints, per run, the potential energy over its start (`PE/PE0`, gravity's,
 //! from the floor), the energy budget's energy over its start (`E/E0`: kinetic, gravity's and the
-//! elastic energy of compression over every particle, [`macsph::budget`]) and the
+//! elastic energy of compression over every particle, [`macsph_solver::budget`]) and the
 //! surge front (the furthest particle along `+x` with a neighbour within `2h`); then per run the
 //! largest `|ΔPE/PE0|` from pure SPH, the largest front error relative to pure SPH's front while
 //! that is past the column and short of the far wall, the highest `E/E0`, its wall time a step
@@ -26,8 +26,11 @@
 use std::path::Path;
 use std::time::Instant;
 
-use macsph::scene::{MixedParams, Mode, Scene};
-use macsph::world::World;
+mod shared;
+use shared::Args;
+
+use macsph_solver::scene::{MixedParams, Mode, Scene};
+use macsph_solver::world::World;
 
 /// Steps per turn.
 const TURN: usize = 10;
@@ -77,7 +80,7 @@ impl Run {
 
     fn sample(&mut self, probe: bool) {
         let w = &self.world;
-        let front = macsph::metrics::surge_front(w) as f64;
+        let front = macsph_solver::metrics::surge_front(w) as f64;
         self.rows.push([
             w.time(),
             gravity_pe(w, self.floor) / self.pe0,
@@ -142,51 +145,27 @@ fn front_flow(w: &World) -> f64 {
 }
 
 fn main() {
-    let all: Vec<String> = std::env::args().skip(1).collect();
-    let value = |flag: &str| -> Option<String> {
-        all.iter()
-            .position(|a| a == flag)
-            .map(|at| all.get(at + 1).cloned().unwrap_or_default())
-    };
-    let number = |flag: &str| -> Option<f64> {
-        value(flag).map(|v| {
-            v.parse()
-                .ok()
-                .filter(|x: &f64| x.is_finite() && *x > 0.0)
-                .unwrap_or_else(|| panic!("{flag} takes a positive number, got {v:?}"))
-        })
-    };
-    let until = number("--until").unwrap_or(1.0);
-    let spacing = number("--spacing");
-    let cells = number("--cells");
-    let probe = all.iter().any(|a| a == "--probe");
-    let only = value("--only");
-    let list = |flag: &str| -> Vec<f32> {
-        value(flag).map_or_else(Vec::new, |v| {
-            v.split(',')
-                .map(|t| {
-                    t.parse()
-                        .unwrap_or_else(|_| panic!("{flag} takes metres, comma-separated: {t:?}"))
-                })
-                .collect()
-        })
-    };
-    let thicknesses = list("--thickness");
-    let depths = list("--depth");
-    let valued = [
-        "--until",
-        "--spacing",
-        "--cells",
-        "--depth",
-        "--thickness",
-        "--only",
-    ];
-    let scene_name = all
-        .iter()
-        .enumerate()
-        .find(|&(i, a)| !a.starts_with('-') && (i == 0 || !valued.contains(&all[i - 1].as_str())))
-        .map(|(_, a)| a.clone())
-        .unwrap_or_else(|| "collapse.toml".into());
+    let args = Args::from_env(
+        "collapse -- [SCENE] [--until T] [--spacing S] [--cells C] [--depth D1,D2,…] \
+         [--thickness T1,T2,…] [--only NAME] [--probe]",
+        &[
+            ("--until", "a simulated time in s"),
+            ("--spacing", "a particle spacing in m"),
+            ("--cells", "a MAC cell edge in m"),
+            ("--depth", "limit depths in m, comma-separated"),
+            ("--thickness", "thin-band thicknesses in m, comma-separated"),
+            ("--only", "the start of a run's name (mixed, fixed, thin)"),
+        ],
+        &["--probe"],
+    );
+    let until = args.positive("--until").unwrap_or(1.0);
+    let spacing = args.positive("--spacing");
+    let cells = args.positive("--cells");
+    let probe = args.switch("--probe");
+    let only = args.text("--only").map(str::to_string);
+    let thicknesses: Vec<f32> = args.list("--thickness").into_iter().map(|t| t as f32).collect();
+    let depths: Vec<f32> = args.list("--depth").into_iter().map(|d| d as f32).collect();
+    let scene_name = args.at(0, "a scene under scenes/", "collapse.toml".to_string());
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")
         .join(&scene_name);

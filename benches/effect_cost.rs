@@ -10,14 +10,14 @@
 //! after 10 warm-up steps).
 
 mod shared;
-use shared::median;
+use shared::{median, Args};
 
 use std::path::Path;
 use std::time::Instant;
 
-use macsph::scene::{Scene, SurfaceTensionSpec, ViscositySpec};
-use macsph::stage::Stage;
-use macsph::world::World;
+use macsph_solver::scene::{Scene, SurfaceTensionSpec, ViscositySpec};
+use macsph_solver::stage::Stage;
+use macsph_solver::world::World;
 
 struct Variant {
     name: &'static str,
@@ -45,12 +45,9 @@ fn variant(base: &Scene, name: &'static str, edit: impl FnOnce(&mut Scene)) -> V
 }
 
 fn main() {
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
-    let rounds = args.first().copied().unwrap_or(40);
-    let steps = args.get(1).copied().unwrap_or(1);
+    let args = Args::from_env("effect_cost -- [ROUNDS] [STEPS]", &[], &[]);
+    let rounds: usize = args.at(0, "a count of rounds", 40);
+    let steps: usize = args.at(1, "a count of steps", 1);
     let warmup = 10;
 
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/drop.toml");

@@ -6,17 +6,17 @@
 //! three frames, and 3 rounds).
 
 mod shared;
-use shared::median;
+use shared::{median, Args};
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use macsph::export::{ExportFormat, ExportObserver, ExportOptions, SurfaceParams};
-use macsph::observe::Observer;
-use macsph::run::{self, RunOptions};
-use macsph::scene::{Mode, Scene};
+use macsph_solver::observe::Observer;
+use macsph_solver::run::{self, RunOptions};
+use macsph_solver::scene::{Mode, Scene};
 use macsph::stream::{self, StreamArgs};
-use macsph::world::World;
+use macsph_solver::world::World;
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("macsph-export-cost-{}", std::process::id()));
@@ -73,12 +73,9 @@ fn one_run(until: f64, export: Option<ExportOptions>) -> Outcome {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
-    let until: f64 = args.first().map_or(0.08, |s| s.parse().unwrap());
-    let rounds: usize = args.get(1).map_or(3, |s| s.parse().unwrap());
+    let args = Args::from_env("export_cost -- [SECONDS] [ROUNDS]", &[], &[]);
+    let until: f64 = args.at(0, "a simulated time in s", 0.08);
+    let rounds: usize = args.at(1, "a count of rounds", 3);
     let formats = vec![ExportFormat::Ply, ExportFormat::Vtk];
     let variants: Vec<(&str, Option<ExportOptions>)> = vec![
         ("recording only", None),

@@ -15,8 +15,8 @@ mod shared;
 use shared::median;
 
 use glam::{DVec3, Vec3};
-use macsph::geometry::Aabb;
-use macsph::mac::{MacGrid, MacParams, PoissonSolver};
+use macsph_solver::geometry::Aabb;
+use macsph_solver::mac::{MacGrid, MacParams, PoissonSolver};
 use std::time::Instant;
 
 fn rough(x: DVec3, salt: u64) -> f64 {

@@ -44,11 +44,14 @@
 use std::path::Path;
 use std::time::Instant;
 
-use macsph::gauge::Gauge;
-use macsph::mac::{CellKind, MacGrid};
-use macsph::scene::{GaugeSpec, MixedParams, Mode, Scene, ViscositySpec};
-use macsph::stage::Stage;
-use macsph::world::World;
+use macsph_solver::gauge::Gauge;
+use macsph_solver::mac::{CellKind, MacGrid};
+use macsph_solver::scene::{GaugeSpec, MixedParams, Mode, Scene, ViscositySpec};
+use macsph_solver::stage::Stage;
+use macsph_solver::world::World;
+
+mod shared;
+use shared::Args;
 
 /// Steps per turn.
 const TURN: usize = 10;
@@ -206,66 +209,29 @@ impl Side {
 }
 
 fn main() {
-    let all: Vec<String> = std::env::args().skip(1).collect();
-    // The flags that take a value after them: a positive number, or for `--thickness` and
-    // `--cells` a list.
-    const VALUED: [(&str, &str); 4] = [
-        ("--sound", "a speed of sound in m/s"),
-        ("--cfl-scale", "a factor on the Courant number"),
-        ("--thickness", "thin-band thicknesses in m, comma-separated"),
-        ("--cells", "MAC cell edges in m, comma-separated"),
-    ];
-    let what = |flag: &str| {
-        VALUED
-            .iter()
-            .find(|(f, _)| *f == flag)
-            .map_or("", |(_, w)| w)
-    };
-    let value = |flag: &str| -> Option<f32> {
-        let what = what(flag);
-        all.iter().position(|a| a == flag).map(|at| {
-            all.get(at + 1)
-                .and_then(|c| c.parse().ok())
-                .filter(|c: &f32| c.is_finite() && *c > 0.0)
-                .unwrap_or_else(|| panic!("{flag} takes {what}"))
-        })
-    };
-    let sound = value("--sound");
-    let cfl_scale = value("--cfl-scale").unwrap_or(1.0);
-    // A flag's comma-separated list of positive numbers (empty without the flag).
-    let list = |flag: &str| -> Vec<f64> {
-        let Some(at) = all.iter().position(|a| a == flag) else {
-            return Vec::new();
-        };
-        let what = what(flag);
-        let text = all.get(at + 1).map_or("", String::as_str);
-        text.split(',')
-            .map(|t| {
-                t.parse()
-                    .ok()
-                    .filter(|t: &f64| t.is_finite() && *t > 0.0)
-                    .unwrap_or_else(|| panic!("{flag} takes {what}: {text:?}"))
-            })
-            .collect()
-    };
-    let thicknesses = list("--thickness");
-    let cells = list("--cells");
-    let args: Vec<String> = all
-        .iter()
-        .enumerate()
-        .filter(|&(i, a)| {
-            !a.starts_with('-') && (i == 0 || !VALUED.iter().any(|(f, _)| all[i - 1] == *f))
-        })
-        .map(|(_, a)| a.clone())
-        .collect();
-    let scene = args.first().cloned().unwrap_or_else(|| "drop.toml".into());
-    let until: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(0.5);
+    let args = Args::from_env(
+        "mixed_vs_sph -- [SCENE] [SECONDS] [--sound C] [--cfl-scale S] [--thickness T1,T2,…] \
+         [--cells C1,C2,…] [--follow-only] [--apart] [--spread] [--nudge]",
+        &[
+            ("--sound", "a speed of sound in m/s"),
+            ("--cfl-scale", "a factor on the Courant number"),
+            ("--thickness", "thin-band thicknesses in m, comma-separated"),
+            ("--cells", "MAC cell edges in m, comma-separated"),
+        ],
+        &["--follow-only", "--apart", "--spread", "--nudge"],
+    );
+    let sound = args.positive("--sound").map(|c| c as f32);
+    let cfl_scale = args.positive("--cfl-scale").map_or(1.0, |c| c as f32);
+    let thicknesses = args.list("--thickness");
+    let cells = args.list("--cells");
+    let scene = args.at(0, "a scene under scenes/", "drop.toml".to_string());
+    let until: f64 = args.at(1, "a simulated time in s", 0.5);
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")
         .join(&scene);
     // Where the scene's band follows the surface, the mixed run with the band held at `l` runs
     // beside it (unless `--follow-only`), so both are measured against sph under the same load.
-    let follow_only = std::env::args().any(|a| a == "--follow-only");
+    let follow_only = args.switch("--follow-only");
     let sph = Variant {
         mode: Mode::Sph,
         fixed_band: false,
@@ -309,7 +275,7 @@ fn main() {
             ));
         }
     }
-    if std::env::args().any(|a| a == "--apart") {
+    if args.switch("--apart") {
         sides.push((
             "apart".into(),
             Side::new(
@@ -321,7 +287,7 @@ fn main() {
             ),
         ));
     }
-    if std::env::args().any(|a| a == "--spread") {
+    if args.switch("--spread") {
         sides.push((
             "sph_dt".into(),
             Side::new(
@@ -334,7 +300,7 @@ fn main() {
         ));
     }
     // One part in two million: a change at the level of rounding, no change of model at all.
-    if std::env::args().any(|a| a == "--nudge") {
+    if args.switch("--nudge") {
         sides.push((
             "sph_nudge".into(),
             Side::new(

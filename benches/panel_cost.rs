@@ -12,7 +12,7 @@
 //! 21 rounds of 40 steps, after 20 warm-up steps).
 
 mod shared;
-use shared::median;
+use shared::{median, Args};
 
 use std::io::{Read, Write};
 use std::net::TcpStream;
@@ -21,13 +21,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use macsph::control;
-use macsph::observe::Observer;
+use macsph_solver::control;
+use macsph_solver::observe::Observer;
 use macsph::panel::http::PanelServer;
 use macsph::panel::{Hub, PanelObserver};
-use macsph::run::{run, run_controlled, RunOptions};
-use macsph::scene::Scene;
-use macsph::world::World;
+use macsph_solver::run::{run, run_controlled, RunOptions};
+use macsph_solver::scene::Scene;
+use macsph_solver::world::World;
 
 #[derive(Clone, Copy, PartialEq)]
 enum Kind {
@@ -118,16 +118,10 @@ fn round(world: &mut World, kind: Kind, steps: u64) -> (f64, usize) {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
-    let scene = args
-        .first()
-        .cloned()
-        .unwrap_or_else(|| "scenes/cubes_coarse.toml".into());
-    let rounds: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(21);
-    let steps: u64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(40);
+    let args = Args::from_env("panel_cost -- [SCENE] [ROUNDS] [STEPS]", &[], &[]);
+    let scene = args.at(0, "a scene file", "scenes/cubes_coarse.toml".to_string());
+    let rounds: usize = args.at(1, "a count of rounds", 21);
+    let steps: u64 = args.at(2, "a count of steps", 40);
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(&scene);
     let base = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let mut worlds: Vec<World> = KINDS

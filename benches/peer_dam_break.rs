@@ -26,14 +26,16 @@
 
 use std::path::{Path, PathBuf};
 
-use macsph::metrics::surge_front;
-use macsph::scene::Scene;
-use macsph::study::reference::{MartinMoyce, References};
-use macsph::world::World;
+use macsph_solver::metrics::surge_front;
+use macsph_solver::scene::Scene;
+use macsph_solver::validation::reference::{MartinMoyce, References};
+use macsph_solver::world::World;
 
 #[path = "peer/mod.rs"]
 mod peer;
 use peer::{Peer, UNIT_BOX};
+mod shared;
+use shared::Args;
 
 const THREADS: usize = 2;
 /// Column width, m (2.25 in).
@@ -300,19 +302,22 @@ fn rms(v: &[f64], reference: &[f64]) -> f64 {
 }
 
 fn main() {
-    let mut counts = vec![20, 40, 80];
-    let mut write: Option<PathBuf> = None;
-    let mut args = std::env::args().skip(1).filter(|a| a != "--bench");
-    while let Some(a) = args.next() {
-        if a == "--write" {
-            write = Some(args.next().expect("--write needs a file").into());
-        } else {
-            counts = a
-                .split(',')
-                .map(|n| n.parse().unwrap_or_else(|_| panic!("not a count: {n}")))
-                .collect();
-        }
-    }
+    let args = Args::from_env(
+        "peer_dam_break -- [N1,N2,…] [--write FILE]",
+        &[("--write", "a file to write the finest front to")],
+        &[],
+    );
+    let write: Option<PathBuf> = args.text("--write").map(PathBuf::from);
+    let counts: Vec<usize> = match args.positional().first() {
+        None => vec![20, 40, 80],
+        Some(list) => list
+            .split(',')
+            .map(|n| {
+                n.parse()
+                    .unwrap_or_else(|_| args.fail(&format!("not a particle count: {n:?}")))
+            })
+            .collect(),
+    };
     rayon::ThreadPoolBuilder::new()
         .num_threads(THREADS)
         .build_global()

@@ -24,13 +24,13 @@
 //! `cargo bench --bench peer_splishsplash [-- ROUNDS STEPS]` (default 4 rounds of 200 steps).
 
 mod shared;
-use shared::median;
+use shared::{median, Args};
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use macsph::scene::Scene;
-use macsph::world::World;
+use macsph_solver::scene::Scene;
+use macsph_solver::world::World;
 
 #[path = "peer/mod.rs"]
 mod peer;
@@ -142,13 +142,9 @@ fn run_macsph(scene: &Scene, steps: usize) -> (usize, usize, f64) {
 }
 
 fn main() {
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter(|a| a != "--bench")
-        .map(|a| a.parse().unwrap_or_else(|_| panic!("not a count: {a}")))
-        .collect();
-    let rounds = args.first().copied().unwrap_or(ROUNDS);
-    let steps = args.get(1).copied().unwrap_or(STEPS);
+    let args = Args::from_env("peer_splishsplash -- [ROUNDS] [STEPS]", &[], &[]);
+    let rounds = args.at(0, "a count of rounds", ROUNDS);
+    let steps = args.at(1, "a count of steps", STEPS);
     rayon::ThreadPoolBuilder::new()
         .num_threads(THREADS)
         .build_global()

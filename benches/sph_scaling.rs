@@ -7,14 +7,14 @@
 //! `cargo bench --bench sph_scaling [-- N…]` (edge counts; default `22 46 100`).
 
 mod shared;
-use shared::median;
+use shared::{median, Args};
 
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use macsph::scene::Scene;
-use macsph::world::World;
+use macsph_solver::scene::Scene;
+use macsph_solver::world::World;
 
 const WARMUP_STEPS: usize = 5;
 const RUNS: usize = 3;
@@ -84,25 +84,23 @@ fn one(n: usize) {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| a != "--bench")
-        .collect();
-    if let [flag, n] = args.as_slice() {
-        if flag == "--one" {
-            one(n.parse().expect("an edge count"));
-            return;
-        }
+    // `--one N`: the run of one size, in a process of its own (started below).
+    let args = Args::from_env(
+        "sph_scaling -- [N…]",
+        &[("--one", "an edge count")],
+        &[],
+    );
+    if let Some(n) = args.positive("--one") {
+        one(n as usize);
+        return;
     }
-    let sizes: Vec<usize> = if args.is_empty() {
+    let sizes: Vec<usize> = (0..args.positional().len())
+        .map(|k| args.at(k, "an edge count", 0))
+        .collect();
+    let sizes = if sizes.is_empty() {
         vec![22, 46, 100]
     } else {
-        args.iter()
-            .map(|a| {
-                a.parse()
-                    .unwrap_or_else(|_| panic!("not an edge count: {a}"))
-            })
-            .collect()
+        sizes
     };
     println!("threads: {}", rayon::current_num_threads());
     let exe = std::env::current_exe().expect("the bench's own path");

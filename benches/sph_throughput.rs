@@ -8,8 +8,8 @@ use shared::median;
 use std::path::Path;
 use std::time::Instant;
 
-use macsph::scene::Scene;
-use macsph::world::World;
+use macsph_solver::scene::Scene;
+use macsph_solver::world::World;
 
 const WARMUP_STEPS: usize = 30;
 const RUNS: usize = 5;

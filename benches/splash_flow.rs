@@ -35,8 +35,11 @@
 
 use std::path::{Path, PathBuf};
 
-use macsph::scene::{FollowParams, MixedParams, Mode, Scene, ViscositySpec};
-use macsph::world::World;
+use macsph_solver::scene::{FollowParams, MixedParams, Mode, Scene, ViscositySpec};
+use macsph_solver::world::World;
+
+mod shared;
+use shared::Args;
 
 /// The heights the columns are read at, m, each over ± `HALF`.
 const HEIGHTS: [f32; 4] = [0.05, 0.1, 0.15, 0.2];
@@ -68,51 +71,38 @@ struct Options {
 }
 
 fn options() -> Options {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| a != "--bench")
-        .collect();
-    let mut o = Options {
-        scene: Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard/mixed_splash.toml"),
-        modes: vec![Mode::Sph, Mode::Mixed],
-        sound: None,
-        alpha: None,
-        cell: None,
-        thickness: None,
-        follow: false,
-        at: 0.04,
-        plane: 0.225,
+    let args = Args::from_env(
+        "splash_flow -- [SCENE] [--only sph|mixed] [--sound C] [--alpha A] [--cells C] \
+         [--thickness T] [--at T] [--plane Y] [--follow]",
+        &[
+            ("--only", "sph or mixed"),
+            ("--sound", "a speed of sound in m/s"),
+            ("--alpha", "a positive α"),
+            ("--cells", "a cell edge in m"),
+            ("--thickness", "a thickness in m"),
+            ("--at", "a time in s"),
+            ("--plane", "a height in m"),
+        ],
+        &["--follow"],
+    );
+    let modes = match args.text("--only") {
+        None => vec![Mode::Sph, Mode::Mixed],
+        Some("sph") => vec![Mode::Sph],
+        Some("mixed") => vec![Mode::Mixed],
+        Some(m) => args.fail(&format!("--only takes sph or mixed, got {m:?}")),
     };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut number = |what: &str| -> f64 {
-            let v = it.next().unwrap_or_else(|| panic!("{a} needs {what}"));
-            v.parse()
-                .ok()
-                .filter(|x: &f64| x.is_finite() && *x > 0.0)
-                .unwrap_or_else(|| panic!("{a}: `{v}` is not {what}"))
-        };
-        match a.as_str() {
-            "--only" => {
-                let m = it.next().expect("--only needs sph or mixed");
-                o.modes = vec![match m.as_str() {
-                    "sph" => Mode::Sph,
-                    "mixed" => Mode::Mixed,
-                    _ => panic!("--only: `{m}` is not sph or mixed"),
-                }];
-            }
-            "--sound" => o.sound = Some(number("a speed in m/s") as f32),
-            "--alpha" => o.alpha = Some(number("a positive α") as f32),
-            "--cells" => o.cell = Some(number("a cell edge in m")),
-            "--thickness" => o.thickness = Some(number("a thickness in m") as f32),
-            "--at" => o.at = number("a time in s"),
-            "--plane" => o.plane = number("a height in m") as f32,
-            "--follow" => o.follow = true,
-            s if s.starts_with("--") => panic!("unknown flag {s}"),
-            s => o.scene = PathBuf::from(s),
-        }
+    let default_scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard/mixed_splash.toml");
+    Options {
+        scene: args.positional().first().map_or(default_scene, PathBuf::from),
+        modes,
+        sound: args.positive("--sound").map(|c| c as f32),
+        alpha: args.positive("--alpha").map(|a| a as f32),
+        cell: args.positive("--cells"),
+        thickness: args.positive("--thickness").map(|t| t as f32),
+        follow: args.switch("--follow"),
+        at: args.positive("--at").unwrap_or(0.04),
+        plane: args.positive("--plane").map_or(0.225, |y| y as f32),
     }
-    o
 }
 
 /// The scene as the options change it, in `mode`.

@@ -9,10 +9,10 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use glam::{DVec3, Vec3};
-use macsph::geometry::Aabb;
-use macsph::mac::{MacGrid, MacParams};
-use macsph::observe::{Frame, NoopObserver, Observer};
-use macsph::run;
+use macsph_solver::geometry::Aabb;
+use macsph_solver::mac::{MacGrid, MacParams};
+use macsph_solver::observe::{Frame, NoopObserver, Observer};
+use macsph_solver::run;
 use macsph::stream::{self, testing, StreamArgs, StreamPolicy, Switch};
 use rayon::prelude::*;
 

@@ -13,15 +13,15 @@
 //! `cargo bench --bench wall_cost [-- ROUNDS STEPS]` (default 9 rounds of 20 steps).
 
 mod shared;
-use shared::median;
+use shared::{median, Args};
 
 use std::path::Path;
 use std::time::Instant;
 
-use macsph::scene::Scene;
-use macsph::sph::boundary::Boundary;
-use macsph::sph::grid::NeighbourGrid;
-use macsph::world::World;
+use macsph_solver::scene::Scene;
+use macsph_solver::sph::boundary::Boundary;
+use macsph_solver::sph::grid::NeighbourGrid;
+use macsph_solver::world::World;
 
 const WARMUP_STEPS: usize = 20;
 
@@ -90,13 +90,9 @@ fn bench(name: &str, rounds: usize, steps: usize) {
 }
 
 fn main() {
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter(|a| a != "--bench")
-        .map(|a| a.parse().unwrap_or_else(|_| panic!("not a count: {a}")))
-        .collect();
-    let rounds = args.first().copied().unwrap_or(9);
-    let steps = args.get(1).copied().unwrap_or(20);
+    let args = Args::from_env("wall_cost -- [ROUNDS] [STEPS]", &[], &[]);
+    let rounds: usize = args.at(0, "a count of rounds", 9);
+    let steps: usize = args.at(1, "a count of steps", 20);
     println!("threads: {}", rayon::current_num_threads());
     for scene in ["standing_wave.toml", "dam_break.toml", "bench_block.toml"] {
         bench(scene, rounds, steps);

@@ -1,29 +1,12 @@
 //! macsph — the MAC–SPH mixed fluid model of Suárez & Susín, with a Rerun visual debugger.
 //!
-//! The simulation ([`world::World`]) knows nothing of Rerun: it reports to
-//! [`observe::Observer`]s, which receive [`observe::Frame`] snapshots and metric rows.
+//! The simulation is the [`macsph_solver`] crate, which depends on no viewer, network or image
+//! crate; this crate is what shows, exports and drives it: the Rerun stream ([`stream`]), the
+//! particle and surface files ([`export`]), the animator's web page ([`panel`]) and the accuracy
+//! study ([`study`]). They see a run as an [`macsph_solver::observe::Observer`] does.
 
-pub mod budget;
-pub mod build;
-pub mod control;
-pub mod coupling;
-pub mod effects;
 pub mod export;
-pub mod gauge;
-pub mod geometry;
-pub mod kernel;
-pub mod mac;
-pub mod metrics;
-pub mod observe;
 pub mod panel;
-pub mod params;
-pub mod particles;
-pub mod pipeline;
-pub mod run;
-pub mod scene;
-pub mod sets;
-pub mod sph;
-pub mod stage;
+pub mod progress;
 pub mod stream;
 pub mod study;
-pub mod world;

@@ -7,16 +7,16 @@ use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
 
-use macsph::control;
+use macsph_solver::control;
 use macsph::export::{self, ExportArgs, ExportObserver};
-use macsph::metrics::CsvObserver;
-use macsph::observe::Observer;
+use macsph_solver::metrics::CsvObserver;
+use macsph_solver::observe::Observer;
 use macsph::panel;
-use macsph::run::{self, Ending, RunOptions};
-use macsph::scene::{Mode, Scene};
+use macsph_solver::run::{self, Ending, RunOptions};
+use macsph_solver::scene::{Mode, Scene};
 use macsph::stream::{self, StreamArgs};
-use macsph::study::reference::References;
-use macsph::world::World;
+use macsph_solver::validation::reference::References;
+use macsph_solver::world::World;
 
 /// Where `--panel` listens when given no address.
 const DEFAULT_PANEL_ADDR: &str = "127.0.0.1:9880";
@@ -40,7 +40,7 @@ enum Command {
         /// The scene file (TOML).
         scene: PathBuf,
         /// Solver mode (default: the scene's `mode`).
-        #[arg(long, value_enum)]
+        #[arg(long, value_parser = mode_parser())]
         mode: Option<Mode>,
     },
     /// Print the step assembled from a scene: each stage in order, the effect that put it
@@ -49,7 +49,7 @@ enum Command {
         /// The scene file (TOML).
         scene: PathBuf,
         /// Solver mode (default: the scene's `mode`).
-        #[arg(long, value_enum)]
+        #[arg(long, value_parser = mode_parser())]
         mode: Option<Mode>,
     },
     /// Measure what accuracy costs in time: sweep scenes × knob values against published
@@ -87,7 +87,7 @@ struct RunArgs {
     /// The scene file (TOML).
     scene: PathBuf,
     /// Solver mode (default: the scene's `mode`).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = mode_parser())]
     mode: Option<Mode>,
     /// Simulated time to stop at, seconds (default: the scene's `time.end`).
     #[arg(long, value_name = "SECONDS")]
@@ -131,6 +131,13 @@ struct RunArgs {
     export: Option<PathBuf>,
     #[command(flatten)]
     export_args: ExportArgs,
+}
+
+/// `--mode`: one of the solver's modes, listed in the help.
+fn mode_parser() -> impl clap::builder::TypedValueParser<Value = Mode> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(Mode::ALL.map(Mode::name))
+        .try_map(|s| s.parse::<Mode>())
 }
 
 fn load(path: &Path, mode: Option<Mode>) -> anyhow::Result<World> {
@@ -321,10 +328,12 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
     // opens with every frame written so far; a second Ctrl-C exits at once.
     let stop = Arc::new(AtomicBool::new(false));
     watch_ctrl_c(stop.clone())?;
+    if !args.quiet && !args.console {
+        outputs.push(Box::new(macsph::progress::ProgressBar::new()));
+    }
     let opts = RunOptions {
         until: args.until,
         steps: args.steps,
-        progress: !args.quiet && !args.console,
         stop: Some(stop),
     };
     let mut observers: Vec<&mut dyn Observer> = outputs

@@ -1,6 +1,8 @@
-//! The modules stand in a line: no module of `src/` imports, directly or through others, a
-//! module that imports it back. Read from the source: every `crate::a::…` path outside
-//! comments is an edge from the file's top-level module to `a`.
+//! The layering: the solver crate (`crates/solver`) depends on no viewer, network, async or
+//! image crate, read from `Cargo.lock`; and in each crate the modules stand in a line: no
+//! module imports, directly or through others, a module that imports it back. Read from the
+//! source: every `crate::a::…` path outside comments is an edge from the file's top-level
+//! module to `a`.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -114,8 +116,9 @@ fn ident(text: &str) -> String {
         .collect()
 }
 
-fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
-    let src = common::repo("src");
+/// The import graph of the crate whose sources are under `src`.
+fn module_graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let src = src.to_path_buf();
     let mut files = Vec::new();
     rust_files(&src, &mut files);
     let modules: BTreeSet<String> = files
@@ -167,24 +170,104 @@ fn cycle_from(graph: &BTreeMap<String, BTreeSet<String>>, start: &str) -> Option
     walk(graph, start, start, &mut path, &mut seen).then_some(path)
 }
 
+/// The import circles of `graph`, one line each.
+fn cycles(graph: &BTreeMap<String, BTreeSet<String>>) -> Vec<String> {
+    graph
+        .keys()
+        .filter_map(|m| cycle_from(graph, m))
+        .map(|c| c.join(" → "))
+        .collect()
+}
+
 #[test]
-fn no_module_imports_one_that_imports_it_back() {
-    let graph = module_graph();
+fn no_module_of_the_solver_imports_one_that_imports_it_back() {
+    let graph = module_graph(&common::repo("crates/solver/src"));
     for m in [
         "world", "pipeline", "sph", "mac", "coupling", "control", "scene", "run",
     ] {
+        assert!(
+            graph.contains_key(m),
+            "module `{m}` was not read from crates/solver/src/: {:?}",
+            graph.keys()
+        );
+    }
+    let found = cycles(&graph);
+    assert!(found.is_empty(), "import circles:\n{}", found.join("\n"));
+}
+
+#[test]
+fn no_module_of_the_application_imports_one_that_imports_it_back() {
+    let graph = module_graph(&common::repo("src"));
+    for m in ["stream", "export", "panel", "study"] {
         assert!(
             graph.contains_key(m),
             "module `{m}` was not read from src/: {:?}",
             graph.keys()
         );
     }
-    let cycles: Vec<String> = graph
-        .keys()
-        .filter_map(|m| cycle_from(&graph, m))
-        .map(|c| c.join(" → "))
+    let found = cycles(&graph);
+    assert!(found.is_empty(), "import circles:\n{}", found.join("\n"));
+}
+
+/// Each package of a `Cargo.lock` and the names of the packages it depends on.
+fn lock_graph(text: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for block in text.split("[[package]]").skip(1) {
+        let mut name = None;
+        let mut deps = BTreeSet::new();
+        let mut in_deps = false;
+        for line in block.lines().map(str::trim) {
+            if let Some(n) = line.strip_prefix("name = ") {
+                name = Some(n.trim_matches('"').to_string());
+            } else if line.starts_with("dependencies = [") {
+                in_deps = !line.ends_with(']');
+            } else if in_deps && line == "]" {
+                in_deps = false;
+            } else if in_deps {
+                // `"name"` or `"name version"` (two versions of one crate in the lock).
+                let dep = line.trim_end_matches(',').trim_matches('"');
+                deps.insert(dep.split(' ').next().unwrap_or(dep).to_string());
+            }
+        }
+        if let Some(n) = name {
+            graph.entry(n).or_default().extend(deps);
+        }
+    }
+    graph
+}
+
+/// Every package `root` depends on, directly or through others.
+fn closure(graph: &BTreeMap<String, BTreeSet<String>>, root: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut todo = vec![root.to_string()];
+    while let Some(p) = todo.pop() {
+        for d in graph.get(&p).into_iter().flatten() {
+            if seen.insert(d.clone()) {
+                todo.push(d.clone());
+            }
+        }
+    }
+    seen
+}
+
+/// Crates the solver must not depend on: the viewer, HTTP, async runtimes, image codecs.
+const NOT_IN_THE_SOLVER: [&str; 7] = ["rerun", "re_sdk", "hyper", "tokio", "png", "image", "reqwest"];
+
+#[test]
+fn the_solver_depends_on_no_viewer_network_async_or_image_crate() {
+    let lock = std::fs::read_to_string(common::repo("Cargo.lock")).expect("Cargo.lock");
+    let graph = lock_graph(&lock);
+    assert!(
+        graph.get("macsph").is_some_and(|d| d.contains("rerun")),
+        "the lock was not read: macsph should depend on rerun"
+    );
+    let deps = closure(&graph, "macsph-solver");
+    assert!(deps.contains("rayon"), "the solver's dependencies were not read: {deps:?}");
+    let bad: Vec<&str> = NOT_IN_THE_SOLVER
+        .into_iter()
+        .filter(|c| deps.contains(*c))
         .collect();
-    assert!(cycles.is_empty(), "import circles:\n{}", cycles.join("\n"));
+    assert!(bad.is_empty(), "the solver's tree holds {bad:?}");
 }
 
 #[test]
@@ -213,4 +296,18 @@ fn the_reader_sees_a_circle_it_is_given() {
             .map(String::from)
             .collect::<BTreeSet<_>>()
     );
+}
+
+#[test]
+fn the_lock_reader_follows_dependencies_through_others() {
+    let lock = "version = 4\n\n[[package]]\nname = \"a\"\nversion = \"1.0.0\"\ndependencies = [\n \
+                \"b 0.2.0\",\n]\n\n[[package]]\nname = \"b\"\nversion = \"0.2.0\"\n\
+                dependencies = [\n \"c\",\n]\n\n[[package]]\nname = \"c\"\nversion = \"3.0.0\"\n\n\
+                [[package]]\nname = \"d\"\nversion = \"1.0.0\"\ndependencies = [\n \"a\",\n]\n";
+    let graph = lock_graph(lock);
+    assert_eq!(
+        closure(&graph, "a"),
+        BTreeSet::from(["b".to_string(), "c".to_string()])
+    );
+    assert!(closure(&graph, "c").is_empty());
 }

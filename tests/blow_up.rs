@@ -3,11 +3,11 @@
 
 mod common;
 
-use macsph::metrics::MemoryMetrics;
-use macsph::observe::{Frame, LogLevel, Observer};
-use macsph::run::{run, RunError, RunOptions};
-use macsph::sph::check::BlowUp;
-use macsph::world::World;
+use macsph_solver::metrics::MemoryMetrics;
+use macsph_solver::observe::{Frame, LogLevel, Observer};
+use macsph_solver::run::{run, RunError, RunOptions};
+use macsph_solver::sph::check::BlowUp;
+use macsph_solver::world::World;
 
 /// Records frames and log lines, asserting every frame is finite as it arrives.
 #[derive(Default)]

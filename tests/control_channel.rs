@@ -11,10 +11,10 @@ use std::process::{Command, Stdio};
 use std::thread;
 use std::time::Duration;
 
-use macsph::control::{self, tcp::ControlServer, Source};
-use macsph::metrics::MemoryMetrics;
-use macsph::run::{run, run_controlled, RunOptions};
-use macsph::world::World;
+use macsph_solver::control::{self, tcp::ControlServer, Source};
+use macsph_solver::metrics::MemoryMetrics;
+use macsph_solver::run::{run, run_controlled, RunOptions};
+use macsph_solver::world::World;
 
 /// Two blocks in a pool, the left one the set the tests push.
 fn scene() -> String {
@@ -345,7 +345,7 @@ fn a_force_in_newtons_is_spread_over_the_set_mass() {
     let (remote, inbox) = control::channel();
     let mut c = control::Controller::new(Some(inbox));
     let k = w.sets().iter().position(|s| s == "left").unwrap();
-    let mass = macsph::sets::stats(w.particles(), k + 1)[k].mass;
+    let mass = macsph_solver::sets::stats(w.particles(), k + 1)[k].mass;
     let asker = thread::spawn(move || remote.submit("force left newton 0 12 0", Source::Console));
     while w.forces().active().is_empty() {
         c.drain(&mut w);
@@ -375,11 +375,11 @@ fn a_parameter_change_keeps_the_forces_acting() {
         .plan()
         .stages
         .iter()
-        .any(|s| s.stage == macsph::stage::Stage::Forces));
+        .any(|s| s.stage == macsph_solver::stage::Stage::Forces));
     let k = w.sets().iter().position(|s| s == "left").unwrap();
-    let y0 = macsph::sets::stats(w.particles(), k + 1)[k].com.y;
+    let y0 = macsph_solver::sets::stats(w.particles(), k + 1)[k].com.y;
     run(&mut w, &mut [], &steps(STEPS)).unwrap();
-    let y1 = macsph::sets::stats(w.particles(), k + 1)[k].com.y;
+    let y1 = macsph_solver::sets::stats(w.particles(), k + 1)[k].com.y;
     // 30 m/s² (20 net) for 0.02 s, then coasting: well over a millimetre by step 150.
     assert!(y1 - y0 > 2e-3, "the pushed set rose {} m", y1 - y0);
 }

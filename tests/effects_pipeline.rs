@@ -8,12 +8,12 @@ use common::scene::tank;
 
 use std::path::Path;
 
-use macsph::observe::Observer;
-use macsph::run::{self, RunOptions};
-use macsph::scene::{Scene, MAX_SURFACE_TENSION};
-use macsph::stage::Stage;
+use macsph_solver::observe::Observer;
+use macsph_solver::run::{self, RunOptions};
+use macsph_solver::scene::{Scene, MAX_SURFACE_TENSION};
+use macsph_solver::stage::Stage;
 use macsph::stream::{self, decode_rrd, StreamArgs};
-use macsph::world::World;
+use macsph_solver::world::World;
 
 fn base() -> String {
     tank([0.2, 0.2, 0.02], 0.005)
@@ -156,7 +156,7 @@ fn bundled_scenes_assemble_only_what_they_declare() {
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let fx = scene.spec.effects.clone();
         let forces = !scene.spec.forces.is_empty();
-        let sph = scene.spec.mode != macsph::scene::Mode::Mac;
+        let sph = scene.spec.mode != macsph_solver::scene::Mode::Mac;
         let w = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
         let plan = w.plan();
         let has = |s| plan.stage(s).is_some();
@@ -165,7 +165,7 @@ fn bundled_scenes_assemble_only_what_they_declare() {
         assert_eq!(has(Stage::Normals), fx.surface_tension.is_some(), "{name}");
         let xsph = matches!(
             fx.viscosity,
-            Some(macsph::scene::ViscositySpec::Xsph { .. })
+            Some(macsph_solver::scene::ViscositySpec::Xsph { .. })
         );
         assert_eq!(has(Stage::Xsph), xsph, "{name}");
         assert_eq!(has(Stage::Forces), sph && forces, "{name}");

@@ -11,9 +11,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use macsph::export::{ExportFormat, ExportObserver, ExportOptions};
-use macsph::observe::{Frame, Observer};
-use macsph::run::{self, Ending, RunOptions};
-use macsph::world::World;
+use macsph_solver::observe::{Frame, Observer};
+use macsph_solver::run::{self, Ending, RunOptions};
+use macsph_solver::world::World;
 
 mod common;
 

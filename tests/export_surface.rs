@@ -8,7 +8,7 @@ use std::process::Command;
 
 use macsph::export::surface::Mesher;
 use macsph::export::SurfaceParams;
-use macsph::particles::ParticleClass;
+use macsph_solver::particles::ParticleClass;
 
 mod common;
 

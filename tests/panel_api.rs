@@ -12,12 +12,12 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::Duration;
 
-use macsph::control::{self, Source};
-use macsph::observe::{LogLevel, Observer};
+use macsph_solver::control::{self, Source};
+use macsph_solver::observe::{LogLevel, Observer};
 use macsph::panel::http::{PanelServer, BURST};
 use macsph::panel::{Hub, PanelObserver, MAX_PAGES};
-use macsph::run::{run_controlled, RunOptions};
-use macsph::world::World;
+use macsph_solver::run::{run_controlled, RunOptions};
+use macsph_solver::world::World;
 
 const STEPS: u64 = 120;
 const COMMAND: &str = "force left 0 30 0 for 0.02";

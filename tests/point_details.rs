@@ -3,8 +3,8 @@
 
 use std::collections::HashMap;
 
-use macsph::particles::ParticleClass;
-use macsph::run;
+use macsph_solver::particles::ParticleClass;
+use macsph_solver::run;
 use macsph::stream::{self, decode_rrd, layout, StreamArgs};
 
 mod common;

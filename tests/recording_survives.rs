@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use macsph::observe::Observer;
-use macsph::run::{run, RunError, RunOptions};
+use macsph_solver::observe::Observer;
+use macsph_solver::run::{run, RunError, RunOptions};
 use macsph::stream::{self, decode_rrd, layout, StreamArgs};
 
 /// A quasi-2D dam break of about 800 particles.

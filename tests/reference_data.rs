@@ -3,7 +3,7 @@
 
 use std::process::Command;
 
-use macsph::study::reference::{References, Table, EMBEDDED};
+use macsph_solver::validation::reference::{References, Table, EMBEDDED};
 
 mod common;
 

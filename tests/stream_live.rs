@@ -236,7 +236,7 @@ fn serve_delivers_every_frame_to_a_viewer_that_stays() {
     // The server stops taking new viewers at the end of the run; a connected one keeps its
     // stream until the process exits, so the test reads its file as it is written.
     let s = wait_for_recording(&got, |s| {
-        macsph::particles::ParticleClass::ALL
+        macsph_solver::particles::ParticleClass::ALL
             .iter()
             .all(|c| frames_of(s, &layout::class_path(*c)) == 20)
     });
@@ -361,7 +361,7 @@ fn serve_web_for_a_look() {
     obs.log(
         490,
         1.96,
-        macsph::observe::LogLevel::Info,
+        macsph_solver::observe::LogLevel::Info,
         "served for a look",
     );
     obs.finish().unwrap();

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use macsph::observe::{LogLevel, Observer};
+use macsph_solver::observe::{LogLevel, Observer};
 use macsph::stream::{self, decode_rrd, layout, testing, StreamArgs, StreamPolicy};
 
 fn tmp(name: &str) -> PathBuf {
@@ -196,7 +196,7 @@ fn arrow_stride_and_limit_thin_the_arrows() {
     let mac = f
         .classes
         .iter()
-        .filter(|c| **c == macsph::particles::ParticleClass::Mac)
+        .filter(|c| **c == macsph_solver::particles::ParticleClass::Mac)
         .count();
     let got = s
         .entity("fluid/mac")

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use macsph::observe::{LogLevel, Observer};
-use macsph::particles::ParticleClass;
+use macsph_solver::observe::{LogLevel, Observer};
+use macsph_solver::particles::ParticleClass;
 use macsph::stream::{self, decode_rrd, layout, testing, StreamArgs, StreamPolicy};
 
 fn tmp(name: &str) -> PathBuf {

@@ -2,12 +2,12 @@
 
 use std::path::Path;
 
-use macsph::study::errors::{
+use macsph_solver::validation::errors::{
     against_table, centreline_error, hydrostatic_error, interpolate, max_difference,
     rms_difference, rms_relative, Layer,
 };
 use macsph::study::plot::{pareto_front, render, tick_label, Chart, Line};
-use macsph::study::reference::{Ghia, Table};
+use macsph_solver::validation::reference::{Ghia, Table};
 
 /// A front series that passes through every tabulated point, sampled densely in between.
 fn dense_series(table: &[(f64, f64)], f: impl Fn(f64, f64) -> f64) -> Vec<(f64, f64)> {
@@ -223,7 +223,7 @@ fn record(
         knob: knob.into(),
         value: format!("{value}"),
         settings: Vec::new(),
-        outcome: Ok(macsph::study::measure::Measured {
+        outcome: Ok(macsph_solver::validation::measure::Measured {
             errors: errors.to_vec(),
             wall_seconds: 1.0 / value,
             cpu_seconds: 1.0 / value,

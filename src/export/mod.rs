@@ -41,8 +41,8 @@ use crossbeam_channel::{bounded, Receiver, Sender};
 pub use formats::{write_mesh_ply, write_obj, write_ply, write_vtk};
 pub use surface::{SurfaceMesh, SurfaceParams};
 
-use crate::observe::{Frame, Observer, RunInfo};
-use crate::particles::ParticleClass;
+use macsph_solver::observe::{Frame, Observer, RunInfo};
+use macsph_solver::particles::ParticleClass;
 
 /// A file format for particles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]

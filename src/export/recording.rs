@@ -14,7 +14,7 @@ use std::path::Path;
 use anyhow::Context as _;
 
 use super::{ExportOptions, ExportStats, FrameWriter, Particles};
-use crate::particles::ParticleClass;
+use macsph_solver::particles::ParticleClass;
 use crate::stream::decode::{RowSummary, RrdSummary};
 use crate::stream::layout;
 

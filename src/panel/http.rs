@@ -37,8 +37,8 @@ use hyper::header::{self, HeaderValue};
 use hyper::{Method, Request, Response, StatusCode};
 
 use super::{Hub, PageQueue, Status};
-use crate::control::lines::MAX_LINE;
-use crate::control::{Remote, Source};
+use macsph_solver::control::lines::MAX_LINE;
+use macsph_solver::control::{Remote, Source};
 
 /// Commands a second, on average; [`BURST`] may come at once.
 pub const RATE: f64 = 20.0;

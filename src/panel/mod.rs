@@ -1,13 +1,13 @@
 //! `--panel`: the animator's web page. One static page (HTML, JS and CSS compiled into the
 //! binary, [`http`]) shows the run and turns the person's clicks into the control channel's
-//! text commands, submitted through [`crate::control::Remote`] like the console's and the TCP
+//! text commands, submitted through [`macsph_solver::control::Remote`] like the console's and the TCP
 //! port's, so they are validated, answered and recorded the same way (`[panel ADDR] …`).
 //!
 //! # How the page learns the state
 //! The simulation knows nothing of HTTP. Two things feed the page, both over one server-sent
 //! event stream (`GET /events`), and both cost nothing while no page is open:
 //! - the [`PanelObserver`], one of the run's observers, which wants no frames and no metrics:
-//!   it passes on the run's static facts ([`crate::observe::RunInfo`]: container, sets) and
+//!   it passes on the run's static facts ([`macsph_solver::observe::RunInfo`]: container, sets) and
 //!   every log line (applied and refused commands from any source, forces that end);
 //! - a poller thread that, only while at least one page is connected, asks the run `list` a
 //!   few times a second through the control channel (a question, never recorded) and turns the
@@ -27,8 +27,8 @@ use std::sync::{Arc, Mutex};
 
 use hyper::body::Bytes;
 
-use crate::control::Param;
-use crate::observe::{LogLevel, Observer, RunInfo};
+use macsph_solver::control::Param;
+use macsph_solver::observe::{LogLevel, Observer, RunInfo};
 
 /// Pages open at once; one more is refused with 429.
 pub const MAX_PAGES: usize = 8;
@@ -210,7 +210,7 @@ fn info_json(info: &RunInfo) -> String {
         v(c.max),
         sets.join(","),
         params.join(","),
-        num32(crate::control::command::MAX_ACCEL)
+        num32(macsph_solver::control::command::MAX_ACCEL)
     )
 }
 

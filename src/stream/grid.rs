@@ -8,7 +8,7 @@ use rerun::external::arrow::array::Float32Array;
 use rerun::{AsComponents as _, RecordingStream};
 
 use super::layout;
-use crate::observe::{GridSlice, RunInfo};
+use macsph_solver::observe::{GridSlice, RunInfo};
 
 /// The slice's fixed pressure colour scale, Pa: from 0 to `ρ0·|g|·H` (the particles' scale),
 /// or centred on 0 in `mac` mode, where a closed grid's pressure has zero mean.

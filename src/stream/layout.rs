@@ -32,9 +32,9 @@ use rerun::external::arrow::buffer::ScalarBuffer;
 use rerun::external::arrow::datatypes::{DataType, Field};
 use rerun::{ComponentDescriptor, EntityPath, EntityPathPart, Rgba32, SerializedComponentBatch};
 
-use crate::geometry::Aabb;
-use crate::observe::RunInfo;
-use crate::particles::ParticleClass;
+use macsph_solver::geometry::Aabb;
+use macsph_solver::observe::RunInfo;
+use macsph_solver::particles::ParticleClass;
 
 /// Application id of every macsph recording.
 pub const APP_ID: &str = "macsph";

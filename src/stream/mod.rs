@@ -26,7 +26,7 @@ pub use recorder::{
     ColorBy, PauseHandle, RecorderOptions, RerunObserver, StreamPolicy, StreamStats,
 };
 
-use crate::observe::Observer;
+use macsph_solver::observe::Observer;
 
 /// Default gRPC port of a Rerun server (the viewer's `--connect` default).
 pub const DEFAULT_GRPC_PORT: u16 = 9876;

@@ -5,9 +5,9 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::geometry::Aabb;
-use crate::observe::{CellValue, Frame, GridSlice, Layers, MetricsRow, RunInfo};
-use crate::particles::ParticleClass;
+use macsph_solver::geometry::Aabb;
+use macsph_solver::observe::{CellValue, Frame, GridSlice, Layers, MetricsRow, RunInfo};
+use macsph_solver::particles::ParticleClass;
 
 /// The metric columns of [`run_info`].
 pub const METRIC_NAMES: [&str; 8] = [

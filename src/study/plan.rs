@@ -1,12 +1,13 @@
 //! What the studies sweep. The full study is run by hand (about half an hour on 2 busy cores); the
 //! quick one is a smoke check of the whole pipeline at tiny resolutions and short times.
 
-use crate::kernel::Shape;
-use crate::mac::PoissonSolver;
-use crate::scene::Mode as SolverMode;
+use macsph_solver::kernel::Shape;
+use macsph_solver::mac::PoissonSolver;
+use macsph_solver::scene::Mode as SolverMode;
 
-use super::measure::Kind;
-use super::{Setting, Study};
+use macsph_solver::validation::measure::Kind;
+use macsph_solver::validation::Setting;
+use super::Study;
 
 const HYDROSTATIC: &str = include_str!("../../scenes/hydrostatic.toml");
 const DAM_BREAK: &str = include_str!("../../scenes/dam_break.toml");
@@ -38,7 +39,7 @@ const KERNELS: [Setting; 3] = [
 
 /// The standing wave's measure: the fit starts after the push (which ends at 0.1 s).
 fn standing_wave(periods: f64) -> Kind {
-    Kind::StandingWave(crate::metrics::sloshing::Schedule {
+    Kind::StandingWave(macsph_solver::metrics::sloshing::Schedule {
         fit_from: 0.15,
         periods,
         sample: 0.005,

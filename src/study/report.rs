@@ -302,7 +302,7 @@ pub fn extrapolations(result: &StudyResult) -> Vec<Extrapolation> {
             if r1 <= 1.0 || (r1 / r2 - 1.0).abs() > 0.01 {
                 continue;
             }
-            let m: Vec<&super::measure::Measured> = w
+            let m: Vec<&macsph_solver::validation::measure::Measured> = w
                 .iter()
                 .filter_map(|(_, r)| r.outcome.as_ref().ok())
                 .collect();

@@ -27,9 +27,9 @@ use rerun::RecordingStream;
 
 use super::grid;
 use super::layout::{self, TIMELINE_SIM_TIME, TIMELINE_STEP};
-use crate::observe::{Frame, GridSlice, Layers, LogLevel, MetricsRow, Observer, RunInfo};
-use crate::particles::ParticleClass;
-use crate::sph::check::BlowUp;
+use macsph_solver::observe::{Frame, GridSlice, Layers, LogLevel, MetricsRow, Observer, RunInfo};
+use macsph_solver::particles::ParticleClass;
+use macsph_solver::sph::check::BlowUp;
 
 /// What happens when the recorder falls behind the simulation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
