@@ -1,7 +1,8 @@
 //! Dam break against Martin & Moyce (1952) and against an independent solver, at the bundled
-//! scene's resolution (a/20), walls frictionless. One run serves every test:
+//! scene's resolution (a/20), walls frictionless (`common::dam_break`). One run, to τ = 2.45,
+//! serves every test:
 //! - the residual column height `H(τ)` at the back wall within 10 % RMS of the experiment for
-//!   τ ≤ 5.25;
+//!   τ ≤ 2.45 (the long tier holds it to τ = 5.25: `crates/validation/tests/dam_break.rs`);
 //! - the surge front, once the column has collapsed (T ≥ 1.19), advancing at the experiment's
 //!   speed within 5 %; before that the simulated front takes a lead of about a/4 over the
 //!   experiment, which it then keeps;
@@ -13,117 +14,22 @@ mod common;
 
 use std::sync::OnceLock;
 
-use macsph_solver::metrics::surge_front;
+use common::dam_break::{assert_the_height_follows_martin_moyce, readings, rms, Readings};
 
-const A: f64 = 0.05715;
-const G: f64 = 9.81;
-
-/// What the run read: `(T, Z, Martin & Moyce's Z)` at the experiment's front times,
-/// `(T, Z, the peer's Z)` at the peer's, and `H / H_MM − 1` at the experiment's height times.
-struct Readings {
-    front: Vec<(f64, f64, f64)>,
-    peer: Vec<(f64, f64, f64)>,
-    height: Vec<f64>,
-}
-
-#[derive(Clone, Copy)]
-enum Point {
-    Front,
-    Peer,
-    Height,
-}
-
-fn readings() -> &'static Readings {
+/// The run every test reads, to τ = 2.45: the last front point (T = 2.5) comes at τ ≈ 1.8.
+fn run() -> &'static Readings {
     static RUN: OnceLock<Readings> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let refs = common::references();
-        let mm = refs.martin_moyce().unwrap_or_else(|e| panic!("{e:#}"));
-        let peer = refs
-            .splishsplash_dam_break_front()
-            .unwrap_or_else(|e| panic!("{e:#}"));
-        let mut world = common::world("dam_break.toml");
-        let (front_scale, height_scale) = ((2.0 * G / A).sqrt(), (G / A).sqrt());
-        // (time in s, reference, kind), in time order.
-        let mut points: Vec<(f64, f64, Point)> = mm
-            .front
-            .iter()
-            .filter(|r| r.0 <= 2.5)
-            .map(|&(t, z)| (t / front_scale, z, Point::Front))
-            .chain(
-                // From the first step on: the front is read from the neighbour grid, which the
-                // world builds in its first step.
-                peer.iter()
-                    .filter(|r| r.0 > 0.0 && r.0 <= 2.5)
-                    .map(|&(t, z)| (t / front_scale, z, Point::Peer)),
-            )
-            .chain(
-                mm.height
-                    .iter()
-                    .filter(|r| r.0 <= 5.25)
-                    .map(|&(tau, h)| (tau / height_scale, h, Point::Height)),
-            )
-            .collect();
-        points.sort_by(|p, q| p.0.total_cmp(&q.0));
-        let mut r = Readings {
-            front: Vec::new(),
-            peer: Vec::new(),
-            height: Vec::new(),
-        };
-        for (t, reference, kind) in points {
-            while world.time() < t {
-                world.step().unwrap_or_else(|e| panic!("{e}"));
-            }
-            let front = match kind {
-                Point::Front => Some((&mut r.front, "Martin & Moyce")),
-                Point::Peer => Some((&mut r.peer, "SPlisHSPlasH")),
-                Point::Height => None,
-            };
-            match front {
-                Some((list, whose)) => {
-                    let z = surge_front(&world) as f64 / A;
-                    eprintln!(
-                        "T = {:.2}: Z = {z:.3} ({whose} {reference:.3}), {:+.1} %",
-                        t * front_scale,
-                        100.0 * (z / reference - 1.0)
-                    );
-                    list.push((t * front_scale, z, reference));
-                }
-                None => {
-                    let h = world.gauge_heights()[0] as f64 / (2.0 * A);
-                    eprintln!(
-                        "tau = {:.2}: H = {h:.3} (Martin & Moyce {reference:.2}), {:+.1} %",
-                        t * height_scale,
-                        100.0 * (h / reference - 1.0)
-                    );
-                    r.height.push(h / reference - 1.0);
-                }
-            }
-        }
-        r
-    })
-}
-
-fn rms(errors: impl Iterator<Item = f64>) -> f64 {
-    let e: Vec<f64> = errors.collect();
-    (e.iter().map(|e| e * e).sum::<f64>() / e.len() as f64).sqrt()
+    RUN.get_or_init(|| readings(2.45))
 }
 
 #[test]
 fn the_residual_height_follows_martin_moyce() {
-    let height = &readings().height;
-    assert!(height.len() >= 12);
-    let rms = rms(height.iter().copied());
-    eprintln!("H(tau) RMS {:.1} %", 100.0 * rms);
-    assert!(
-        rms <= 0.10,
-        "H(tau) is {:.1} % RMS off Martin & Moyce",
-        100.0 * rms
-    );
+    assert_the_height_follows_martin_moyce(run(), 11);
 }
 
 #[test]
 fn the_front_advances_at_martin_moyces_speed_after_the_collapse() {
-    let front = &readings().front;
+    let front = &run().front;
     assert!(front.len() >= 8);
     // From the first tabulated point after the collapse to the last.
     let after: Vec<_> = front.iter().filter(|f| f.0 >= 1.19).collect();
@@ -139,7 +45,7 @@ fn the_front_advances_at_martin_moyces_speed_after_the_collapse() {
 
 #[test]
 fn the_front_follows_an_independent_incompressible_solver() {
-    let peer = &readings().peer;
+    let peer = &run().peer;
     assert!(
         peer.len() >= 40,
         "{} points of the peer's front",

@@ -7,7 +7,11 @@ use macsph_solver::scene::Scene;
 use macsph_solver::validation::reference::References;
 use macsph_solver::world::World;
 
+pub mod dam_break;
+pub mod hard;
+pub mod mixed_runs;
 pub mod scene;
+pub mod sloshing;
 
 /// Path of a file under the repository (the folder holding `scenes/`, above the crate whose
 /// tests these are: this file serves the solver's tests and the application's).
