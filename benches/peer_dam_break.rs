@@ -3,7 +3,7 @@
 //! wide, `2a` high, in the bundled scene's 0.4 × 0.2 m tank) in true 2D (`sim2D`), with
 //! volume-map walls (Bender et al. 2019), no viscosity, at `a/20`, `a/40` and `a/80`; macsph runs
 //! the bundled `scenes/dam_break.toml` (`a/20`, quasi-2D, weakly compressible). Every run is
-//! read the same way at Martin & Moyce's tabulated times, as `tests/dam_break.rs` reads macsph:
+//! read the same way at Martin & Moyce's tabulated times, as `crates/solver/tests/dam_break.rs` reads macsph:
 //! the front `Z` is the largest `x` of a particle with a neighbour within 2.8 spacings (macsph's
 //! `2h`), over `a`; the back-wall height `H` is the highest liquid within 0.004 m of the wall, over
 //! `2a` (macsph: its `back_wall` gauge).

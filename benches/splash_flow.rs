@@ -1,7 +1,7 @@
 //! The violent splash's deep flow, against the flow the equations allow.
 //!
 //! `scenes/hard/mixed_splash.toml` (a 0.1 m drop into a 0.36 m pool at 10 m/s) is the hard case
-//! whose MAC markers should rise into MIXA (`tests/hard_cases.rs`). This bench runs it in pure
+//! whose MAC markers should rise into MIXA (`crates/solver/tests/hard_cases.rs`). This bench runs it in pure
 //! SPH and in the mixed model and reports, over the scene's end: the crater's floor (the drop's
 //! lowest particle), the deep liquid's highest point (the particles that start below the
 //! scene's MIXB/MAC boundary) and the most of them above its MIXA/MIXB boundary at once.

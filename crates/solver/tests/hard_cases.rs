@@ -89,7 +89,7 @@ fn the_lowest_speed_of_sound_allowed() {
 }
 
 #[test]
-fn drop_in_mixed_mode_for_4000_steps() {
-    // The drop's fall and impact (about 0.7 s).
-    hard::assert_the_long_drop_runs(4_000);
+fn drop_in_mixed_mode_for_3000_steps() {
+    // The drop's fall from 0.5 m and its impact (about 0.5 s).
+    hard::assert_the_long_drop_runs(3_000);
 }

@@ -5,8 +5,8 @@
 //!
 //! The bundled scenes (71 724 and 68 400 particles) cost about 40 ms per step, a quarter of an
 //! hour per 2 s on two cores; the tests run them at twice the particle spacing (about 9 000
-//! particles) with the MAC cell at 0.025 m: the drop to 0.5 s (its impact at 0.16 s, its crater
-//! and jet), the cubes to 0.7 s (raised, held and dropped at 0.65 s). The long tier runs both
+//! particles) with the MAC cell at 0.025 m: the drop to 0.4 s (its impact at 0.16 s and its
+//! crater), the cubes to 0.7 s (raised, held and dropped at 0.65 s). The long tier runs both
 //! for 2 s, the cubes' splash back at about 0.9 s included
 //! (`crates/validation/tests/mixed_scenes.rs`); the full-resolution scenes are exercised by
 //! `benches/mixed_vs_sph.rs`.
@@ -15,8 +15,8 @@ mod common;
 
 use common::mixed_runs::{assert_runs_mixed, assert_thin_band_rides};
 
-/// Seconds of simulated time the drop runs: its impact (0.16 s), crater and jet.
-const DROP_UNTIL: f64 = 0.5;
+/// Seconds of simulated time the drop runs: its impact (0.16 s) and its crater.
+const DROP_UNTIL: f64 = 0.4;
 /// Seconds the cubes run: raised, held, and dropped at 0.65 s.
 const CUBES_UNTIL: f64 = 0.7;
 

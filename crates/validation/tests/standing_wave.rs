@@ -1,6 +1,7 @@
-//! The first sloshing mode of a closed tank at 40 particles per depth (`common::sloshing`): the
-//! coupling keeps pure SPH's period at every interface depth, closer than at 20 per depth, and
-//! so does the thin band riding the surface. The quick tier runs 10 and 20 per depth
+//! The first sloshing mode of a closed tank (`common::sloshing`) at every interface depth: at 20
+//! particles per depth within 3 % of linear theory and within 1 % of pure SPH's period; at 40,
+//! within 1 % and closer than at 20; and the thin band riding the surface at 40 per depth. The
+//! quick tier runs the shallowest and the deepest interface at 20 per depth
 //! (`crates/solver/tests/standing_wave.rs`).
 
 mod common;
@@ -8,9 +9,21 @@ mod common;
 use common::sloshing::*;
 
 #[test]
+fn mixed_rings_within_three_percent_of_linear_theory_at_every_interface_depth() {
+    assert_linear_theory_within_three_percent(mixed_fine());
+}
+
+#[test]
+fn the_coupling_keeps_the_pure_sph_period_at_20_per_depth_at_every_interface_depth() {
+    let worst = compare("20 per depth", pure_sph_fine(), mixed_fine());
+    eprintln!("largest period shift: {:.2} %", 100.0 * worst);
+    assert_coupling_keeps_the_period("20 per depth", pure_sph_fine(), mixed_fine());
+}
+
+#[test]
 fn the_coupling_keeps_the_pure_sph_period_at_40_per_depth_and_closer_than_at_20() {
     let sph40 = pure_sph_finer();
-    let mixed40 = mixed_runs(FINER);
+    let mixed40 = mixed_runs(FINER, &INTERFACES);
     let worst20 = compare("20 per depth", pure_sph_fine(), mixed_fine());
     let worst40 = compare("40 per depth", sph40, &mixed40);
     eprintln!(

@@ -19,7 +19,7 @@
 //! turned the band's acoustic pressure noise into flow that grew without bound (interface speeds
 //! from 0.02 m/s to 0.1–0.5 m/s within 1–2 s; a stiffer filter or density smoothing off made it
 //! worse), while with the velocity condition the same tank settles (interface speeds below
-//! 3·10⁻³ m/s after 2 s, see `tests/mixed_rest.rs`).
+//! 3·10⁻³ m/s after 2 s, see `crates/solver/tests/mixed_rest.rs`).
 //!
 //! Choices where the paper is silent (documented where they are made):
 //! - the limit `l` is fixed for the whole run (absolute height or depth below the initial

@@ -8,7 +8,7 @@
 //! cell from the node (the staggered position itself, not the node's value). Under an impact the
 //! vertical velocity changes by about 40 % over that half cell; taken at the node, it was imposed
 //! too fast on the faces below, and the drop's crater went about 10 mm deeper than pure SPH's
-//! (`tests/mixed_interface.rs` pins where the interface velocity is taken).
+//! (`crates/solver/tests/mixed_interface.rs` pins where the interface velocity is taken).
 //!
 //! The nodes are the centres of a column's prescribed cells from its node row up to the layout's
 //! row `j` (one row when the band is flat at `l`; lower when it follows the surface; every row of

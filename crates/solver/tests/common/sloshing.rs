@@ -92,18 +92,49 @@ pub fn pure_sph_fine() -> &'static Ringing {
 /// MIXB band's foot at the floor), as fractions of the still depth.
 pub const INTERFACES: [f64; 4] = [0.3, 0.4, 0.55, 0.7];
 
-/// The mixed tank at `spacing` with the limit at each of [`INTERFACES`].
-pub fn mixed_runs(spacing: f64) -> Vec<(f64, Ringing)> {
-    INTERFACES
+/// The shallowest and the deepest of [`INTERFACES`]: the quick tier's.
+pub const EXTREMES: [f64; 2] = [INTERFACES[0], INTERFACES[3]];
+
+/// The mixed tank at `spacing` with the limit at each of `fractions` of the depth.
+pub fn mixed_runs(spacing: f64, fractions: &[f64]) -> Vec<(f64, Ringing)> {
+    fractions
         .iter()
         .map(|&f| (f, ring(tank(spacing, Mode::Mixed, f * DEPTH), 2.0)))
         .collect()
 }
 
-/// The mixed tank at 20 particles per depth (two tests read it).
+/// The mixed tank at 20 particles per depth at every one of [`INTERFACES`] (the long tier's
+/// tests read it).
 pub fn mixed_fine() -> &'static [(f64, Ringing)] {
     static RUNS: OnceLock<Vec<(f64, Ringing)>> = OnceLock::new();
-    RUNS.get_or_init(|| mixed_runs(0.01))
+    RUNS.get_or_init(|| mixed_runs(0.01, &INTERFACES))
+}
+
+/// The mixed tank at 20 particles per depth at the [`EXTREMES`] (the quick tier's tests read
+/// it).
+pub fn mixed_fine_extremes() -> &'static [(f64, Ringing)] {
+    static RUNS: OnceLock<Vec<(f64, Ringing)>> = OnceLock::new();
+    RUNS.get_or_init(|| mixed_runs(0.01, &EXTREMES))
+}
+
+/// Each of `runs` rings within 3 % of linear theory.
+pub fn assert_linear_theory_within_three_percent(runs: &[(f64, Ringing)]) {
+    for (fraction, mixed) in runs {
+        let e = mixed.period_error();
+        eprintln!(
+            "interface at {fraction} of the depth: mixed {:.4} s ({:+.2} % against linear \
+             theory); asymmetry {:.2} % of the amplitude",
+            mixed.period,
+            100.0 * e,
+            100.0 * mixed.relative_asymmetry()
+        );
+        assert!(mixed.amplitude > 0.003, "the push rang the tank: {mixed:?}");
+        assert!(
+            e.abs() <= 0.03,
+            "interface at {fraction} of the depth: {:+.2} % against linear theory",
+            100.0 * e
+        );
+    }
 }
 
 /// Spacing at 40 particles per depth, m.

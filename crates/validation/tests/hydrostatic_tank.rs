@@ -1,5 +1,9 @@
-//! A tank at rest: after settling, the interior pressure profile within 1 % of ρ·g·depth and
-//! every particle slow against sqrt(g·H).
+//! A tank at rest in pure SPH (`scenes/hydrostatic.toml`, 8 000 particles): after settling for
+//! 0.6 s, the interior pressure profile, averaged over 0.2 s of acoustic ringing, within 1 % of
+//! ρ·g·depth, and every particle slow against sqrt(g·H). Long tier: the bound needs the
+//! resolution (30 interior layers) and the settling. The quick tier holds the grid's and the
+//! mixed model's tanks at rest (`crates/solver/tests/mac_hydrostatic.rs`,
+//! `crates/solver/tests/mixed_rest.rs`).
 
 mod common;
 

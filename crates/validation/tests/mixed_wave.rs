@@ -1,6 +1,8 @@
 //! A wave made at the surface above the interface, in mixed mode beside the same tank in pure
 //! SPH: it travels along the tank and decays, the energy never grows, and the interface below it
-//! does not reflect it (the mixed run's surface follows the pure-SPH run's).
+//! does not reflect it (the mixed run's surface follows the pure-SPH run's). Long tier: two runs
+//! of 0.8 s, a coupling validation beside the standing wave's (the quick tier rings the standing
+//! wave over the interface: `crates/solver/tests/standing_wave.rs`).
 //!
 //! The tank is quasi-2D (0.6 m long, 0.25 m of water, 5 particles thick). A bump of water
 //! 0.1 × 0.04 m lies on the surface at the left wall and collapses at `t = 0`: the waves it
