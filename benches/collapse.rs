@@ -163,7 +163,11 @@ fn main() {
     let cells = args.positive("--cells");
     let probe = args.switch("--probe");
     let only = args.text("--only").map(str::to_string);
-    let thicknesses: Vec<f32> = args.list("--thickness").into_iter().map(|t| t as f32).collect();
+    let thicknesses: Vec<f32> = args
+        .list("--thickness")
+        .into_iter()
+        .map(|t| t as f32)
+        .collect();
     let depths: Vec<f32> = args.list("--depth").into_iter().map(|d| d as f32).collect();
     let scene_name = args.at(0, "a scene under scenes/", "collapse.toml".to_string());
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -12,10 +12,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use macsph::export::{ExportFormat, ExportObserver, ExportOptions, SurfaceParams};
+use macsph::stream::{self, StreamArgs};
 use macsph_solver::observe::Observer;
 use macsph_solver::run::{self, RunOptions};
 use macsph_solver::scene::{Mode, Scene};
-use macsph::stream::{self, StreamArgs};
 use macsph_solver::world::World;
 
 fn tmp(name: &str) -> PathBuf {

@@ -21,10 +21,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use macsph_solver::control;
-use macsph_solver::observe::Observer;
 use macsph::panel::http::PanelServer;
 use macsph::panel::{Hub, PanelObserver};
+use macsph_solver::control;
+use macsph_solver::observe::Observer;
 use macsph_solver::run::{run, run_controlled, RunOptions};
 use macsph_solver::scene::Scene;
 use macsph_solver::world::World;

@@ -85,11 +85,7 @@ fn one(n: usize) {
 
 fn main() {
     // `--one N`: the run of one size, in a process of its own (started below).
-    let args = Args::from_env(
-        "sph_scaling -- [N…]",
-        &[("--one", "an edge count")],
-        &[],
-    );
+    let args = Args::from_env("sph_scaling -- [N…]", &[("--one", "an edge count")], &[]);
     if let Some(n) = args.positive("--one") {
         one(n as usize);
         return;

@@ -93,7 +93,10 @@ fn options() -> Options {
     };
     let default_scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard/mixed_splash.toml");
     Options {
-        scene: args.positional().first().map_or(default_scene, PathBuf::from),
+        scene: args
+            .positional()
+            .first()
+            .map_or(default_scene, PathBuf::from),
         modes,
         sound: args.positive("--sound").map(|c| c as f32),
         alpha: args.positive("--alpha").map(|a| a as f32),

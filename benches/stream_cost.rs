@@ -9,11 +9,11 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use glam::{DVec3, Vec3};
+use macsph::stream::{self, testing, StreamArgs, StreamPolicy, Switch};
 use macsph_solver::geometry::Aabb;
 use macsph_solver::mac::{MacGrid, MacParams};
 use macsph_solver::observe::{Frame, NoopObserver, Observer};
 use macsph_solver::run;
-use macsph::stream::{self, testing, StreamArgs, StreamPolicy, Switch};
 use rayon::prelude::*;
 
 const N: usize = 71_000;

@@ -7,14 +7,14 @@ use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
 
-use macsph_solver::control;
 use macsph::export::{self, ExportArgs, ExportObserver};
+use macsph::panel;
+use macsph::stream::{self, StreamArgs};
+use macsph_solver::control;
 use macsph_solver::metrics::CsvObserver;
 use macsph_solver::observe::Observer;
-use macsph::panel;
 use macsph_solver::run::{self, Ending, RunOptions};
 use macsph_solver::scene::{Mode, Scene};
-use macsph::stream::{self, StreamArgs};
 use macsph_solver::validation::reference::References;
 use macsph_solver::world::World;
 

@@ -251,7 +251,9 @@ fn closure(graph: &BTreeMap<String, BTreeSet<String>>, root: &str) -> BTreeSet<S
 }
 
 /// Crates the solver must not depend on: the viewer, HTTP, async runtimes, image codecs.
-const NOT_IN_THE_SOLVER: [&str; 7] = ["rerun", "re_sdk", "hyper", "tokio", "png", "image", "reqwest"];
+const NOT_IN_THE_SOLVER: [&str; 7] = [
+    "rerun", "re_sdk", "hyper", "tokio", "png", "image", "reqwest",
+];
 
 #[test]
 fn the_solver_depends_on_no_viewer_network_async_or_image_crate() {
@@ -262,7 +264,10 @@ fn the_solver_depends_on_no_viewer_network_async_or_image_crate() {
         "the lock was not read: macsph should depend on rerun"
     );
     let deps = closure(&graph, "macsph-solver");
-    assert!(deps.contains("rayon"), "the solver's dependencies were not read: {deps:?}");
+    assert!(
+        deps.contains("rayon"),
+        "the solver's dependencies were not read: {deps:?}"
+    );
     let bad: Vec<&str> = NOT_IN_THE_SOLVER
         .into_iter()
         .filter(|c| deps.contains(*c))

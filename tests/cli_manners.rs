@@ -1,5 +1,6 @@
 //! The command line's manners: a run that keeps nothing says so, and a reader that closes the
-//! pipe early (`macsph check … | head -3`) ends the output quietly.
+//! pipe early (`macsph check … | head -3`) ends the output quietly, and `--mode` takes only the
+//! solver's modes.
 
 use std::process::{Command, Output, Stdio};
 
@@ -72,4 +73,26 @@ fn a_closed_stdout_pipe_ends_check_and_explain_quietly() {
         text.starts_with("scene ") && text.contains("particles: 71724 fluid"),
         "{text}"
     );
+}
+
+/// `--mode` takes the solver's modes, names them when given another, and overrides the scene's.
+#[test]
+fn mode_takes_the_solvers_modes_and_names_them_when_given_another() {
+    let scene = common::repo("scenes/drop.toml");
+    let scene = scene.to_str().unwrap();
+    let bad = macsph(&["check", scene, "--mode", "lattice"])
+        .output()
+        .expect("runs macsph");
+    assert!(!bad.status.success(), "--mode lattice was accepted");
+    let e = stderr(&bad);
+    assert!(
+        e.contains("lattice") && e.contains("sph") && e.contains("mac") && e.contains("mixed"),
+        "the refusal names the value and the modes: {e:?}"
+    );
+    let mixed = macsph(&["check", scene, "--mode", "mixed"])
+        .output()
+        .expect("runs macsph");
+    assert!(mixed.status.success(), "{}", stderr(&mixed));
+    let text = String::from_utf8_lossy(&mixed.stdout);
+    assert!(text.contains("mode mixed"), "{text}");
 }

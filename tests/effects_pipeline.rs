@@ -8,11 +8,11 @@ use common::scene::tank;
 
 use std::path::Path;
 
+use macsph::stream::{self, decode_rrd, StreamArgs};
 use macsph_solver::observe::Observer;
 use macsph_solver::run::{self, RunOptions};
 use macsph_solver::scene::{Scene, MAX_SURFACE_TENSION};
 use macsph_solver::stage::Stage;
-use macsph::stream::{self, decode_rrd, StreamArgs};
 use macsph_solver::world::World;
 
 fn base() -> String {

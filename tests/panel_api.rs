@@ -12,10 +12,10 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::Duration;
 
-use macsph_solver::control::{self, Source};
-use macsph_solver::observe::{LogLevel, Observer};
 use macsph::panel::http::{PanelServer, BURST};
 use macsph::panel::{Hub, PanelObserver, MAX_PAGES};
+use macsph_solver::control::{self, Source};
+use macsph_solver::observe::{LogLevel, Observer};
 use macsph_solver::run::{run_controlled, RunOptions};
 use macsph_solver::world::World;
 

@@ -3,9 +3,9 @@
 
 use std::collections::HashMap;
 
+use macsph::stream::{self, decode_rrd, layout, StreamArgs};
 use macsph_solver::particles::ParticleClass;
 use macsph_solver::run;
-use macsph::stream::{self, decode_rrd, layout, StreamArgs};
 
 mod common;
 

@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use macsph::stream::{self, decode_rrd, layout, StreamArgs};
 use macsph_solver::observe::Observer;
 use macsph_solver::run::{run, RunError, RunOptions};
-use macsph::stream::{self, decode_rrd, layout, StreamArgs};
 
 /// A quasi-2D dam break of about 800 particles.
 fn scene() -> String {

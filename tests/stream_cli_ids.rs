@@ -55,7 +55,9 @@ fn a_saved_run_keeps_each_particle_id_across_reorders() {
     );
 
     let sph = s
-        .entity(&layout::class_path(macsph_solver::particles::ParticleClass::Sph))
+        .entity(&layout::class_path(
+            macsph_solver::particles::ParticleClass::Sph,
+        ))
         .unwrap();
     let mut frames: Vec<&RowSummary> = sph.rows.iter().filter(|r| !r.is_static).collect();
     frames.sort_by_key(|r| r.times["step"]);

@@ -2,11 +2,11 @@
 //! the grid's cell of largest |div u| marked, in `mac` and `mixed` runs; `--mac-slice off` and
 //! pure SPH runs log none of it.
 
+use macsph::stream::{self, decode_rrd, layout, RrdSummary, StreamArgs, Switch};
 use macsph_solver::mac::{CellKind, MacGrid};
 use macsph_solver::observe::GridSlice;
 use macsph_solver::particles::ParticleClass;
 use macsph_solver::run::{self, RunOptions};
-use macsph::stream::{self, decode_rrd, layout, RrdSummary, StreamArgs, Switch};
 use macsph_solver::world::World;
 
 mod common;

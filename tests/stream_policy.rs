@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use macsph_solver::observe::{LogLevel, Observer};
 use macsph::stream::{self, decode_rrd, layout, testing, StreamArgs, StreamPolicy};
+use macsph_solver::observe::{LogLevel, Observer};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("macsph-stream-policy-{}", std::process::id()));

@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use macsph::stream::{self, decode_rrd, layout, testing, StreamArgs, StreamPolicy};
 use macsph_solver::observe::{LogLevel, Observer};
 use macsph_solver::particles::ParticleClass;
-use macsph::stream::{self, decode_rrd, layout, testing, StreamArgs, StreamPolicy};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("macsph-stream-save-{}", std::process::id()));

@@ -2,11 +2,11 @@
 
 use std::path::Path;
 
+use macsph::study::plot::{pareto_front, render, tick_label, Chart, Line};
 use macsph_solver::validation::errors::{
     against_table, centreline_error, hydrostatic_error, interpolate, max_difference,
     rms_difference, rms_relative, Layer,
 };
-use macsph::study::plot::{pareto_front, render, tick_label, Chart, Line};
 use macsph_solver::validation::reference::{Ghia, Table};
 
 /// A front series that passes through every tabulated point, sampled densely in between.

@@ -38,7 +38,10 @@ impl Args {
         valued: &'static [(&'static str, &'static str)],
         switches: &[&str],
     ) -> Args {
-        let words: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
+        let words: Vec<String> = std::env::args()
+            .skip(1)
+            .filter(|a| a != "--bench")
+            .collect();
         let args = Args {
             words,
             usage,
@@ -88,8 +91,9 @@ impl Args {
     pub fn positive(&self, name: &str) -> Option<f64> {
         let v = self.text(name)?;
         Some(
-            positive(v)
-                .unwrap_or_else(|| self.fail(&format!("{name} takes {}, got {v:?}", self.what(name)))),
+            positive(v).unwrap_or_else(|| {
+                self.fail(&format!("{name} takes {}, got {v:?}", self.what(name)))
+            }),
         )
     }
 
@@ -127,14 +131,16 @@ impl Args {
     pub fn at<T: std::str::FromStr>(&self, index: usize, what: &str, default: T) -> T {
         match self.positional().get(index) {
             None => default,
-            Some(w) => w
-                .parse()
-                .unwrap_or_else(|_| self.fail(&format!("argument {} is {what}, got {w:?}", index + 1))),
+            Some(w) => w.parse().unwrap_or_else(|_| {
+                self.fail(&format!("argument {} is {what}, got {w:?}", index + 1))
+            }),
         }
     }
 }
 
 /// `text` as a positive finite number.
 fn positive(text: &str) -> Option<f64> {
-    text.parse::<f64>().ok().filter(|x| x.is_finite() && *x > 0.0)
+    text.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x > 0.0)
 }

@@ -14,9 +14,9 @@ use std::path::Path;
 use anyhow::Context as _;
 
 use super::{ExportOptions, ExportStats, FrameWriter, Particles};
-use macsph_solver::particles::ParticleClass;
 use crate::stream::decode::{RowSummary, RrdSummary};
 use crate::stream::layout;
+use macsph_solver::particles::ParticleClass;
 
 /// What a conversion did.
 #[derive(Clone, Debug, Default, PartialEq)]

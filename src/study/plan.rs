@@ -5,9 +5,9 @@ use macsph_solver::kernel::Shape;
 use macsph_solver::mac::PoissonSolver;
 use macsph_solver::scene::Mode as SolverMode;
 
+use super::Study;
 use macsph_solver::validation::measure::Kind;
 use macsph_solver::validation::Setting;
-use super::Study;
 
 const HYDROSTATIC: &str = include_str!("../../scenes/hydrostatic.toml");
 const DAM_BREAK: &str = include_str!("../../scenes/dam_break.toml");

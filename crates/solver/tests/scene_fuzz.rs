@@ -58,7 +58,9 @@ fn parse_safely(text: &str, what: &str) -> bool {
 fn seeds() -> Vec<String> {
     let mut v: Vec<String> = common::toml_files(&common::repo("scenes"))
         .into_iter()
-        .chain(common::toml_files(&common::repo("crates/solver/tests/fuzz_corpus")))
+        .chain(common::toml_files(&common::repo(
+            "crates/solver/tests/fuzz_corpus",
+        )))
         .map(|p| std::fs::read_to_string(p).unwrap())
         .collect();
     v.sort();
@@ -292,8 +294,10 @@ fn generated_scenes_never_panic_or_hang() {
 
 #[test]
 fn a_mac_scene_with_a_fine_spacing_is_refused_without_walking_its_lattice() {
-    let text =
-        std::fs::read_to_string(common::repo("crates/solver/tests/fuzz_corpus/mac_fine_spacing.toml")).unwrap();
+    let text = std::fs::read_to_string(common::repo(
+        "crates/solver/tests/fuzz_corpus/mac_fine_spacing.toml",
+    ))
+    .unwrap();
     let e = Scene::from_text(&text).expect_err("10^15 lattice points are refused");
     assert_eq!(e.field, "particles.spacing", "{e}");
 }

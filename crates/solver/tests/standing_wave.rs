@@ -58,5 +58,10 @@ fn the_coupling_keeps_the_pure_sph_period_at_20_per_depth() {
 /// (3.3h, as at 40 per depth) under each column's surface.
 #[test]
 fn the_thin_band_keeps_the_pure_sph_period_and_rides_the_surface_within_a_cell() {
-    assert_the_thin_band_keeps_the_period("20 per depth, thin band", 0.01, 2.0 * THIN, pure_sph_fine());
+    assert_the_thin_band_keeps_the_period(
+        "20 per depth, thin band",
+        0.01,
+        2.0 * THIN,
+        pure_sph_fine(),
+    );
 }

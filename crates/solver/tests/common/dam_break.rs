@@ -99,12 +99,15 @@ pub fn rms(errors: impl Iterator<Item = f64>) -> f64 {
     (e.iter().map(|e| e * e).sum::<f64>() / e.len() as f64).sqrt()
 }
 
-
 /// `H(τ)` within 10 % RMS of Martin & Moyce over the `points` or more tabulated heights read.
 pub fn assert_the_height_follows_martin_moyce(r: &Readings, points: usize) {
     assert!(r.height.len() >= points, "{} heights read", r.height.len());
     let rms = rms(r.height.iter().copied());
-    eprintln!("H(tau) RMS {:.1} % over {} points", 100.0 * rms, r.height.len());
+    eprintln!(
+        "H(tau) RMS {:.1} % over {} points",
+        100.0 * rms,
+        r.height.len()
+    );
     assert!(
         rms <= 0.10,
         "H(tau) is {:.1} % RMS off Martin & Moyce",

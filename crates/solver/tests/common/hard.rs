@@ -345,6 +345,11 @@ pub fn assert_the_lowest_sound_speed_runs(until: f64) {
 
 /// `drop_long.toml` in mixed mode for `steps` steps.
 pub fn assert_the_long_drop_runs(steps: u64) {
-    let r = run_case("drop_long.toml", Some(Mode::Mixed), Span::Steps(steps), |_| {});
+    let r = run_case(
+        "drop_long.toml",
+        Some(Mode::Mixed),
+        Span::Steps(steps),
+        |_| {},
+    );
     assert_eq!(r.steps, steps);
 }

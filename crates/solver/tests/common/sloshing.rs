@@ -18,7 +18,6 @@ use macsph_solver::scene::{Mode, Scene};
 use macsph_solver::validation::Setting;
 use macsph_solver::world::World;
 
-
 /// Tank length, m (`scenes/standing_wave.toml`).
 pub const LENGTH: f64 = 0.4;
 pub const G: f64 = 9.81;
