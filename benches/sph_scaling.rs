@@ -86,8 +86,10 @@ fn one(n: usize) {
 fn main() {
     // `--one N`: the run of one size, in a process of its own (started below).
     let args = Args::from_env("sph_scaling -- [N…]", &[("--one", "an edge count")], &[]);
-    if let Some(n) = args.positive("--one") {
-        one(n as usize);
+    if let Some(n) = args.text("--one") {
+        one(n
+            .parse()
+            .unwrap_or_else(|_| args.fail(&format!("--one takes an edge count, got {n:?}"))));
         return;
     }
     let sizes: Vec<usize> = (0..args.positional().len())
