@@ -6,9 +6,13 @@
 //!   prescribed exactly from each column's node row up.
 //! - The symptom it was built for, in the long tier (`crates/validation/tests/mixed_band.rs`):
 //!   following the surface, the crater's floor rebounds as in pure SPH.
-//! - Two runs of a following band are bitwise equal: its rules compare sums with thresholds.
+//! - Two runs of a following band are bitwise equal: its rules compare sums with thresholds;
+//!   so are the runs with the grid step beside the far forces and after them. The three runs to
+//!   0.26 s share one: the layout's run, which only reads the world.
 
 mod common;
+
+use std::sync::OnceLock;
 
 use common::mixed_runs::coarse_drop;
 
@@ -57,67 +61,156 @@ fn layout_fault(world: &World) -> Option<String> {
     None
 }
 
-#[test]
-fn nodes_see_only_sph_treated_particles_while_the_band_follows_the_crater() {
-    let mut world = coarse_drop("mixed", true);
-    let n0 = world.particles().len();
-    let m0 = world.total_mass();
-    let mut deepest = 0;
-    let mut columns = 0;
-    let mut checked = 0;
-    while world.time() < 0.45 {
-        world.step().unwrap_or_else(|e| panic!("{e}"));
-        let band = &world.coupling().unwrap().band;
-        deepest = deepest.max(band.deepest());
-        columns = columns.max(band.dropped_columns());
-        if world.step_count().is_multiple_of(5) || !band.changed.is_empty() {
-            if let Some(fault) = layout_fault(&world) {
-                panic!(
-                    "step {} (t = {:.4} s): {fault}",
-                    world.step_count(),
-                    world.time()
-                );
-            }
-            checked += 1;
+/// Seconds the two bitwise comparisons run: the band has dropped under the crater by then.
+const COMPARED_AT: f64 = 0.26;
+
+/// The bits of a run's state that two runs must share.
+#[derive(Debug, PartialEq)]
+struct Bits {
+    step: u64,
+    dropped: Vec<([u32; 4], u32)>,
+    id: Vec<u32>,
+    x: Vec<[u32; 3]>,
+    v_half: Vec<[u32; 3]>,
+    a: Vec<[u32; 3]>,
+    rho: Vec<u32>,
+}
+
+impl Bits {
+    fn of(w: &World) -> Bits {
+        let p = w.particles();
+        let bits = |v: &[glam::Vec3]| v.iter().map(|v| v.to_array().map(f32::to_bits)).collect();
+        Bits {
+            step: w.step_count(),
+            dropped: (w.coupling().unwrap().band.dropped().iter())
+                .map(|(c, d)| (c.map(f32::to_bits), d.to_bits()))
+                .collect(),
+            id: p.id.clone(),
+            x: bits(&p.x),
+            v_half: bits(&p.v_half),
+            a: bits(&p.a),
+            rho: p.rho.iter().map(|r| r.to_bits()).collect(),
         }
     }
+
+    /// Equal bit for bit; else the first difference: the step, the band, or a particle and the
+    /// quantity.
+    fn assert_same(&self, other: &Bits) {
+        assert_eq!(self.step, other.step, "step count");
+        assert_eq!(self.dropped, other.dropped, "the band's dropped columns");
+        assert_eq!(self.id, other.id, "particle order");
+        for (name, a, b) in [
+            ("x", &self.x, &other.x),
+            ("v½", &self.v_half, &other.v_half),
+            ("a", &self.a, &other.a),
+        ] {
+            if let Some(i) = (0..a.len()).find(|&i| a[i] != b[i]) {
+                panic!("{name} of particle {}: {:?} against {:?}", self.id[i], a[i], b[i]);
+            }
+        }
+        if let Some(i) = (0..self.rho.len()).find(|&i| self.rho[i] != other.rho[i]) {
+            panic!("ρ of particle {}", self.id[i]);
+        }
+    }
+}
+
+/// The drop with a following band to 0.45 s, its layout checked every fifth step and at every
+/// step the band changes; its bits at [`COMPARED_AT`] kept for the two bitwise tests (the checks
+/// only read the world, so this is the plain run's state too).
+struct Followed {
+    fault: Option<String>,
+    checked: usize,
+    deepest: usize,
+    columns: usize,
+    kept_particles: bool,
+    kept_mass: bool,
+    at: Bits,
+    stages: Vec<&'static str>,
+}
+
+fn followed() -> &'static Followed {
+    static RUN: OnceLock<Followed> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let mut world = coarse_drop("mixed", true);
+        let n0 = world.particles().len();
+        let m0 = world.total_mass();
+        let (mut deepest, mut columns, mut checked, mut fault, mut at) = (0, 0, 0, None, None);
+        while world.time() < 0.45 {
+            world.step().unwrap_or_else(|e| panic!("{e}"));
+            if at.is_none() && world.time() >= COMPARED_AT {
+                at = Some(Bits::of(&world));
+            }
+            let band = &world.coupling().unwrap().band;
+            deepest = deepest.max(band.deepest());
+            columns = columns.max(band.dropped_columns());
+            if fault.is_none()
+                && (world.step_count().is_multiple_of(5) || !band.changed.is_empty())
+            {
+                fault = layout_fault(&world).map(|f| {
+                    format!(
+                        "step {} (t = {:.4} s): {f}",
+                        world.step_count(),
+                        world.time()
+                    )
+                });
+                checked += 1;
+            }
+        }
+        Followed {
+            fault,
+            checked,
+            deepest,
+            columns,
+            kept_particles: world.particles().len() == n0,
+            kept_mass: world.total_mass() == m0,
+            at: at.unwrap(),
+            stages: stage_names(&world),
+        }
+    })
+}
+
+fn stage_names(w: &World) -> Vec<&'static str> {
+    w.plan().stages.iter().map(|s| s.stage.name()).collect()
+}
+
+/// The drop with a following band to [`COMPARED_AT`], the grid step beside the far forces or
+/// not.
+fn run_to_compared(beside: bool) -> World {
+    let mut w = coarse_drop("mixed", true);
+    w.set_grid_beside_forces(beside);
+    while w.time() < COMPARED_AT {
+        w.step().unwrap_or_else(|e| panic!("{e}"));
+    }
+    w
+}
+
+#[test]
+fn nodes_see_only_sph_treated_particles_while_the_band_follows_the_crater() {
+    let r = followed();
     println!(
-        "checked {checked} steps; deepest drop {deepest} cells; at most {columns} columns dropped"
+        "checked {} steps; deepest drop {} cells; at most {} columns dropped",
+        r.checked, r.deepest, r.columns
     );
-    assert!(deepest >= 1, "the band never dropped under the crater");
+    if let Some(fault) = &r.fault {
+        panic!("{fault}");
+    }
+    assert!(r.deepest >= 1, "the band never dropped under the crater");
     assert!(
-        columns < 400 / 2,
-        "{columns} of 400 columns dropped: the band should follow the crater, not the pool"
+        r.columns < 400 / 2,
+        "{} of 400 columns dropped: the band should follow the crater, not the pool",
+        r.columns
     );
-    assert_eq!(world.particles().len(), n0);
-    assert_eq!(world.total_mass(), m0);
+    assert!(r.kept_particles, "particle count changed");
+    assert!(r.kept_mass, "total mass changed");
 }
 
 #[test]
 fn a_following_band_repeats_bit_for_bit() {
     // The band's rules compare liquid fractions with thresholds: a run that summed in another
     // order could drop a column one step earlier and part from the first for good.
-    let run = || {
-        let mut w = coarse_drop("mixed", true);
-        while w.time() < 0.26 {
-            w.step().unwrap_or_else(|e| panic!("{e}"));
-        }
-        w
-    };
-    let (a, b) = (run(), run());
-    let band = |w: &World| w.coupling().unwrap().band.dropped();
-    assert!(!band(&a).is_empty(), "the band has dropped by 0.26 s");
-    assert_eq!(band(&a), band(&b));
-    assert_eq!(a.step_count(), b.step_count());
-    for i in 0..a.particles().len() {
-        assert_eq!(a.particles().id[i], b.particles().id[i]);
-        assert_eq!(
-            a.particles().x[i].to_array().map(f32::to_bits),
-            b.particles().x[i].to_array().map(f32::to_bits),
-            "particle {}",
-            a.particles().id[i]
-        );
-    }
+    let first = &followed().at;
+    assert!(!first.dropped.is_empty(), "the band has dropped by {COMPARED_AT} s");
+    first.assert_same(&Bits::of(&run_to_compared(true)));
 }
 
 #[test]
@@ -125,42 +218,11 @@ fn the_grid_step_beside_the_far_forces_changes_no_bit() {
     // Beside the grid step, the neighbour pass computes the particles no MIXB particle can
     // reach; the rest wait for the grid's MIXB velocities. A particle put on the wrong side
     // would see last step's MIXB velocity, one on neither side would keep last step's force.
-    let run = |beside: bool| {
-        let mut w = coarse_drop("mixed", true);
-        w.set_grid_beside_forces(beside);
-        while w.time() < 0.26 {
-            w.step().unwrap_or_else(|e| panic!("{e}"));
-        }
-        w
-    };
-    let (a, b) = (run(true), run(false));
-    let names = |w: &World| {
-        w.plan()
-            .stages
-            .iter()
-            .map(|s| s.stage.name())
-            .collect::<Vec<_>>()
-    };
-    assert!(names(&a).contains(&"mac_step_beside_far_forces"));
-    assert!(names(&b).contains(&"mac_momentum_poisson"));
-    assert!(!a.coupling().unwrap().band.dropped().is_empty());
-    assert_eq!(a.step_count(), b.step_count());
-    let bits = |v: glam::Vec3| v.to_array().map(f32::to_bits);
-    for i in 0..a.particles().len() {
-        let (pa, pb) = (a.particles(), b.particles());
-        let id = pa.id[i];
-        assert_eq!(id, pb.id[i]);
-        assert_eq!(bits(pa.x[i]), bits(pb.x[i]), "x of particle {id}");
-        assert_eq!(
-            bits(pa.v_half[i]),
-            bits(pb.v_half[i]),
-            "v½ of particle {id}"
-        );
-        assert_eq!(bits(pa.a[i]), bits(pb.a[i]), "a of particle {id}");
-        assert_eq!(
-            pa.rho[i].to_bits(),
-            pb.rho[i].to_bits(),
-            "ρ of particle {id}"
-        );
-    }
+    // The shared run has the grid step beside (the default).
+    let beside = followed();
+    let after = run_to_compared(false);
+    assert!(beside.stages.contains(&"mac_step_beside_far_forces"));
+    assert!(stage_names(&after).contains(&"mac_momentum_poisson"));
+    assert!(!beside.at.dropped.is_empty());
+    beside.at.assert_same(&Bits::of(&after));
 }
