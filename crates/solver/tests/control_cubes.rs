@@ -40,9 +40,17 @@ const MARGIN: f64 = 1e-3;
 
 #[test]
 fn cubes_rise_while_pushed_stop_after_the_push_then_fall_and_splash() {
-    let m = cubes("cfl = 0.25\n");
+    // The three draws run side by side: a scene this small leaves cores idle in its serial
+    // stretches.
+    let draws = std::thread::scope(|s| {
+        let nudged = ["cfl = 0.2499999\n", "cfl = 0.2500001\n"].map(|c| s.spawn(move || cubes(c)));
+        let m = cubes("cfl = 0.25\n");
+        let [lo, hi] = nudged.map(|h| h.join().expect("a nudged draw"));
+        [m, lo, hi]
+    });
+    let m = &draws[0];
     let time: Vec<f64> = m.rows.iter().map(|r| r.time).collect();
-    let at = |series: &[f64], t: f64| sample(&m, series, t);
+    let at = |series: &[f64], t: f64| sample(m, series, t);
     for cube in ["cube_a", "cube_b"] {
         let y = m.series(&format!("set_{cube}_y"));
         let v = m.series(&format!("set_{cube}_speed"));
@@ -103,7 +111,6 @@ fn cubes_rise_while_pushed_stop_after_the_push_then_fall_and_splash() {
     // every draw shares, from rounding, which averages out: the mean over the draws of the
     // signed difference `y_a − y_b` must stay within the spread between draws (the largest
     // distance between two draws of one cube) plus the margin. Sampled every 5 ms to 1.05 s.
-    let draws = [m, cubes("cfl = 0.2499999\n"), cubes("cfl = 0.2500001\n")];
     let samples: Vec<f64> = (0..=210).map(|k| 0.005 * k as f64).collect();
     let heights: Vec<[Vec<f64>; 2]> = draws
         .iter()

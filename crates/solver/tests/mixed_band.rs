@@ -105,7 +105,10 @@ impl Bits {
             ("a", &self.a, &other.a),
         ] {
             if let Some(i) = (0..a.len()).find(|&i| a[i] != b[i]) {
-                panic!("{name} of particle {}: {:?} against {:?}", self.id[i], a[i], b[i]);
+                panic!(
+                    "{name} of particle {}: {:?} against {:?}",
+                    self.id[i], a[i], b[i]
+                );
             }
         }
         if let Some(i) = (0..self.rho.len()).find(|&i| self.rho[i] != other.rho[i]) {
@@ -143,8 +146,7 @@ fn followed() -> &'static Followed {
             let band = &world.coupling().unwrap().band;
             deepest = deepest.max(band.deepest());
             columns = columns.max(band.dropped_columns());
-            if fault.is_none()
-                && (world.step_count().is_multiple_of(5) || !band.changed.is_empty())
+            if fault.is_none() && (world.step_count().is_multiple_of(5) || !band.changed.is_empty())
             {
                 fault = layout_fault(&world).map(|f| {
                     format!(
@@ -209,7 +211,10 @@ fn a_following_band_repeats_bit_for_bit() {
     // The band's rules compare liquid fractions with thresholds: a run that summed in another
     // order could drop a column one step earlier and part from the first for good.
     let first = &followed().at;
-    assert!(!first.dropped.is_empty(), "the band has dropped by {COMPARED_AT} s");
+    assert!(
+        !first.dropped.is_empty(),
+        "the band has dropped by {COMPARED_AT} s"
+    );
     first.assert_same(&Bits::of(&run_to_compared(true)));
 }
 
