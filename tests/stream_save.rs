@@ -78,7 +78,7 @@ fn saved_recording_holds_frames_classes_metrics_and_static_scene() {
         "grid/interface",
         "grid/bounds",
         "scene/container",
-        "scene/solids",
+        "scene/solids/pillar",
         "scene/file",
         "scene/stages",
         "scene/effects",
@@ -107,7 +107,12 @@ fn saved_recording_holds_frames_classes_metrics_and_static_scene() {
         assert!(e.static_components.contains("Points3D:class_ids"));
         assert!(e.temporal_components.contains("Points3D:positions"));
     }
-    for p in ["scene/container", "scene/solids", "scene/file"] {
+    assert!(
+        (s.entity("scene/solids/pillar").unwrap().static_components)
+            .contains("Mesh3D:triangle_indices"),
+        "a solid is a mesh"
+    );
+    for p in ["scene/container", "scene/solids/pillar", "scene/file"] {
         let e = s.entity(p).unwrap();
         assert!(
             e.has_static() && e.temporal_components.is_empty(),

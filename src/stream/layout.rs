@@ -13,7 +13,8 @@
 //! | `grid/slice/velocity` | `Arrows3D`: the velocity at those cells' centres, coloured by speed | the same, with `--arrows on` |
 //! | `grid/max_divergence` | `Points3D`: the grid's cell of largest absolute divergence, labelled with it | the same |
 //! | `fluid/blow_up` | `Points3D`: the particle a blow-up report names, where the last frame has it, labelled with the report | once, at the blow-up |
-//! | `scene/container`, `scene/solids` | `Boxes3D` | static |
+//! | `scene/container` | `Boxes3D` | static |
+//! | `scene/solids/<name>` | `Mesh3D`: each solid's surface, grey | static |
 //! | `scene/file`, `scene/stages`, `scene/effects`, `scene/summary` | `TextDocument` | static |
 //! | `metrics/<name>` | `Scalars`, one per metric column | every metrics row |
 //! | `log` | `TextLog` | each observer log line |
@@ -235,6 +236,24 @@ pub fn boxes(list: &[Aabb]) -> rerun::Boxes3D {
     )
 }
 
+/// A solid's surface as a grey `Mesh3D`, with flat normals per vertex (each triangle's
+/// vertices are its own, so edges stay sharp).
+pub fn solid_mesh(mesh: &macsph_solver::solid::TriangleMesh) -> rerun::Mesh3D {
+    let mut positions = Vec::with_capacity(3 * mesh.triangles.len());
+    let mut normals = Vec::with_capacity(3 * mesh.triangles.len());
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        positions.extend([a, b, c].map(|v| v.to_array()));
+        normals.extend([n.to_array(); 3]);
+    }
+    let n = mesh.triangles.len() as u32;
+    rerun::Mesh3D::new(positions)
+        .with_vertex_normals(normals)
+        .with_triangle_indices((0..n).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]))
+        .with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(140, 140, 150, 255))
+}
+
 /// The markdown summary logged at `scene/summary`.
 pub fn summary_markdown(info: &RunInfo) -> String {
     let mut s = String::new();
@@ -249,7 +268,10 @@ pub fn summary_markdown(info: &RunInfo) -> String {
         "- container: [{:.3}, {:.3}, {:.3}] – [{:.3}, {:.3}, {:.3}] m\n",
         c.min.x, c.min.y, c.min.z, c.max.x, c.max.y, c.max.z
     ));
-    s.push_str(&format!("- solids: {}\n", info.solids.len()));
+    if !info.solids.is_empty() {
+        let names: Vec<&str> = info.solids.iter().map(|s| s.name.as_str()).collect();
+        s.push_str(&format!("- solids: {}\n", names.join(", ")));
+    }
     if !info.sets.is_empty() {
         s.push_str(&format!("- particle sets: {}\n", info.sets.join(", ")));
     }
@@ -332,14 +354,14 @@ pub fn blueprint(info: &RunInfo, with_sets: bool) -> Blueprint {
         format!("+ {FLUID}/**"),
         "+ grid/**".to_owned(),
         format!("+ {CONTAINER}"),
-        format!("+ {SOLIDS}"),
+        format!("+ {SOLIDS}/**"),
         format!("+ {FORCES}/**"),
     ]);
     // The set layers would hide the class colours: they get a 3D view of their own.
     let sets3d = Spatial3DView::new("sets").with_origin("/").with_contents([
         format!("+ {SETS}/**"),
         format!("+ {CONTAINER}"),
-        format!("+ {SOLIDS}"),
+        format!("+ {SOLIDS}/**"),
         format!("+ {FORCES}/**"),
     ]);
     let left: ContainerLike = if with_sets {

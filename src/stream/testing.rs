@@ -6,7 +6,9 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use macsph_solver::geometry::Aabb;
-use macsph_solver::observe::{CellValue, Frame, GridSlice, Layers, MetricsRow, RunInfo};
+use macsph_solver::observe::{
+    CellValue, Frame, GridSlice, Layers, MetricsRow, RunInfo, SolidSurface,
+};
 use macsph_solver::particles::ParticleClass;
 
 /// The metric columns of [`run_info`].
@@ -28,10 +30,13 @@ pub fn run_info() -> RunInfo {
         scene_text: "# synthetic scene\n[fluid]\nspacing = 0.02\n".into(),
         mode: "mixed".into(),
         container: Aabb::new(Vec3::ZERO, Vec3::ONE),
-        solids: vec![Aabb::new(
-            Vec3::new(0.4, 0.0, 0.4),
-            Vec3::new(0.6, 0.2, 0.6),
-        )],
+        solids: vec![SolidSurface {
+            name: "pillar".into(),
+            mesh: macsph_solver::solid::box_surface(&Aabb::new(
+                Vec3::new(0.4, 0.0, 0.4),
+                Vec3::new(0.6, 0.2, 0.6),
+            )),
+        }],
         particle_radius: 0.01,
         sets: vec!["pool".into(), "cube".into()],
         stages: vec!["classify: by height".into(), "mac: step".into()],

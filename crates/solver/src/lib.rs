@@ -24,6 +24,7 @@ pub mod pipeline;
 pub mod run;
 pub mod scene;
 pub mod sets;
+pub mod solid;
 pub mod sph;
 pub mod stage;
 pub mod validation;

@@ -19,8 +19,8 @@ pub struct RunInfo {
     pub mode: String,
     /// The container (solid walls on all six sides), metres.
     pub container: Aabb,
-    /// Static solid boxes inside the container, metres.
-    pub solids: Vec<Aabb>,
+    /// The static solids inside the container, each its name and surface, metres.
+    pub solids: Vec<SolidSurface>,
     /// Radius to draw a particle with: half the particle spacing, metres.
     pub particle_radius: f32,
     /// Names of the particle sets, in id order.
@@ -38,6 +38,13 @@ pub struct RunInfo {
     /// Top of the pressure colour map, Pa: `ρ0·|g|·H` with `H` the container's height (the
     /// hydrostatic pressure under a full container), or `P0/10` without gravity.
     pub pressure_scale: f32,
+}
+
+/// A solid's surface for viewers and exports: triangles facing out, world coordinates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SolidSurface {
+    pub name: String,
+    pub mesh: crate::solid::TriangleMesh,
 }
 
 /// Heights (metres, `y` up) of the mixed model's layer boundaries at one instant.

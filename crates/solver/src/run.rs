@@ -67,7 +67,12 @@ pub fn run_info(world: &World) -> RunInfo {
         scene_text: world.scene.text.clone(),
         mode: world.mode.name().to_string(),
         container: world.walls.container,
-        solids: world.walls.solids.clone(),
+        solids: (world.walls.solids.iter())
+            .map(|s| crate::observe::SolidSurface {
+                name: s.name.clone(),
+                mesh: s.shape.surface(),
+            })
+            .collect(),
         particle_radius: 0.5 * world.params.spacing,
         sets: world.sets.clone(),
         stages: world

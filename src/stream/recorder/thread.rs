@@ -211,12 +211,10 @@ impl Recorder {
                     .with_show_labels(false),
             )?;
         }
-        if !info.solids.is_empty() {
+        for solid in &info.solids {
             rec.log_static(
-                layout::SOLIDS,
-                &layout::boxes(&info.solids)
-                    .with_colors([rerun::Color::from_unmultiplied_rgba(140, 140, 150, 255)])
-                    .with_fill_mode(rerun::FillMode::Solid),
+                format!("{}/{}", layout::SOLIDS, solid.name),
+                &layout::solid_mesh(&solid.mesh),
             )?;
         }
         rec.log_static(

@@ -19,6 +19,7 @@ use crate::kernel::Kernel;
 use crate::mac::MacGrid;
 use crate::particles::{ParticleClass, PermuteScratch};
 use crate::scene::{Mode, Scene, SceneSpec, ViscositySpec};
+use crate::solid::Solid;
 use crate::sph::boundary::{Boundary, Walls};
 use crate::sph::grid::{CellLayout, NeighbourGrid, CELLS_PER_SUPPORT};
 use crate::sph::{self, SphScratch, Tait};
@@ -117,7 +118,7 @@ impl GridParts<'_> {
                 let mut grid =
                     MacGrid::new(self.walls.container, &spec.mac, nu).map_err(grid_err)?;
                 for so in &self.walls.solids {
-                    grid.mark_solid(so);
+                    grid.mark_solid_where(|c| so.contains_cell_center(c));
                 }
                 Ok((Some(MacState::new(grid, self.body)), None))
             }
@@ -139,7 +140,7 @@ impl GridParts<'_> {
                 let mut grid = MacGrid::with_dims(lay.origin, lay.cell, lay.dims, &params, nu)
                     .map_err(grid_err)?;
                 for so in &self.walls.solids {
-                    grid.mark_solid(so);
+                    grid.mark_solid_where(|c| so.contains_cell_center(c));
                 }
                 grid.set_prescribed_row(lay.row);
                 grid.set_velocity_interface(true);
@@ -206,7 +207,10 @@ impl World {
             clamp_negative: spec.fluid.clamp_negative_pressure,
         };
         let container = spec.container.aabb();
-        let solids: Vec<Aabb> = spec.solids.iter().map(|b| b.aabb()).collect();
+        let (cell, pad) = crate::solid::field_grid(&spec.particles);
+        let solids = (scene.solids.iter())
+            .map(|d| Solid::new(d.name.clone(), d.shape.clone(), cell, pad))
+            .collect();
         let walls = Walls {
             container,
             solids,

@@ -486,12 +486,18 @@ impl MacGrid {
     /// cells changed. Obstacle faces use `params.wall`.
     pub fn mark_solid(&mut self, b: &Aabb) -> usize {
         let (lo, hi) = (b.min.as_dvec3(), b.max.as_dvec3());
+        self.mark_solid_where(|c| c.cmpge(lo).all() && c.cmple(hi).all())
+    }
+
+    /// Marks every interior cell whose centre `inside` holds as a solid obstacle; returns how
+    /// many cells changed.
+    pub fn mark_solid_where(&mut self, inside: impl Fn(glam::DVec3) -> bool) -> usize {
         let mut changed = 0;
         for k in 1..=self.n[2] {
             for j in 1..=self.n[1] {
                 for i in 1..=self.n[0] {
                     let c = self.cell_center(i, j, k);
-                    if c.cmpge(lo).all() && c.cmple(hi).all() {
+                    if inside(c) {
                         let n = self.index(i, j, k);
                         self.obstacle[n] = true;
                         if self.kind[n] != CellKind::Solid {

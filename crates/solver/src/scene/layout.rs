@@ -28,6 +28,7 @@ use glam::{DVec3, Vec3};
 use crate::observe::Layers;
 use crate::particles::ParticleClass;
 use crate::scene::{FollowParams, Mode, SceneSpec};
+use crate::solid::Declared;
 
 /// How far, in cells, a node row's centre may fall short of `2h` above the limit and still count
 /// as that high: above single precision's rounding of a height of a few metres (about 10⁻⁵ of a
@@ -538,18 +539,18 @@ fn follow_drop(
 
 /// Checks the mode-specific requirements of a scene: `mac` (closed, completely filled domain;
 /// whole cells) and `mixed` (the layout). Returns the field at fault.
-pub fn check_mode(spec: &SceneSpec) -> Result<(), LayoutError> {
+pub fn check_mode(spec: &SceneSpec, solids: &[Declared]) -> Result<(), LayoutError> {
     match spec.mode {
         Mode::Sph => Ok(()),
         Mode::Mixed => Layout::from_spec(spec).map(|_| ()),
-        Mode::Mac => check_filled(spec),
+        Mode::Mac => check_filled(spec, solids),
     }
 }
 
 /// `mode = "mac"` runs closed, completely filled domains (no free surface): every point of the
 /// particle lattice in the container's fluid region must lie in a block, and the cell edge must
 /// divide the container into whole cells (so markers and walls meet the mesh).
-fn check_filled(spec: &SceneSpec) -> Result<(), LayoutError> {
+fn check_filled(spec: &SceneSpec, solids: &[Declared]) -> Result<(), LayoutError> {
     let c = spec.container.aabb();
     let size = c.size();
     let cell = spec
@@ -570,7 +571,6 @@ fn check_filled(spec: &SceneSpec) -> Result<(), LayoutError> {
     }
     let s = spec.particles.spacing;
     let n = (size / s).round().as_ivec3().max(glam::IVec3::ONE);
-    let solids: Vec<_> = spec.solids.iter().map(|b| b.aabb()).collect();
     let blocks: Vec<_> = spec
         .blocks
         .iter()
@@ -583,7 +583,7 @@ fn check_filled(spec: &SceneSpec) -> Result<(), LayoutError> {
         for ky in 0..n.y {
             for kx in 0..n.x {
                 let x = c.min + (Vec3::new(kx as f32, ky as f32, kz as f32) + 0.5) * s;
-                if solids.iter().any(|so| so.contains_strict(x, 0.0)) {
+                if solids.iter().any(|so| so.shape.contains(x)) {
                     continue;
                 }
                 total += 1;

@@ -26,6 +26,8 @@ pub struct Scene {
     pub name: String,
     /// The parsed settings.
     pub spec: SceneSpec,
+    /// The `[[solid]]`s' shapes, placed (their mesh files read), in the file's order.
+    pub solids: Vec<crate::solid::Declared>,
 }
 
 impl Scene {
@@ -44,7 +46,7 @@ impl Scene {
     pub fn parse(path: &Path, text: String) -> Result<Scene, SceneError> {
         let locator = Locator::new(path, &text);
         let spec: SceneSpec = toml::from_str(&text).map_err(|e| locator.from_toml(&e))?;
-        validate::validate(&spec, &locator)?;
+        let solids = validate::validate(&spec, &locator, &base_dir(path))?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -54,6 +56,7 @@ impl Scene {
             name,
             spec,
             text,
+            solids,
         })
     }
 
@@ -62,8 +65,20 @@ impl Scene {
         Self::parse(Path::new("<string>"), text.to_string())
     }
 
-    /// Re-validate after programmatic changes (CLI overrides, studies).
-    pub fn revalidate(&self) -> Result<(), SceneError> {
-        validate::validate(&self.spec, &Locator::new(&self.path, &self.text))
+    /// Re-validate after programmatic changes (CLI overrides, studies); the solids are read
+    /// again from the changed settings.
+    pub fn revalidate(&mut self) -> Result<(), SceneError> {
+        let loc = Locator::new(&self.path, &self.text);
+        self.solids = validate::validate(&self.spec, &loc, &base_dir(&self.path))?;
+        Ok(())
+    }
+}
+
+/// The folder a scene's relative paths start from: its file's (the working folder for a scene
+/// held in memory).
+fn base_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if path != Path::new("<string>") => p.to_path_buf(),
+        _ => PathBuf::new(),
     }
 }

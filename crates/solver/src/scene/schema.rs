@@ -15,9 +15,9 @@ pub struct SceneSpec {
     pub mode: Mode,
     /// The container: an axis-aligned box with solid walls on all six sides.
     pub container: BoxSpec,
-    /// Static solid boxes inside the container (`[[solid]]`).
+    /// Static solids inside the container (`[[solid]]`): boxes, spheres, cylinders, meshes.
     #[serde(default, rename = "solid")]
-    pub solids: Vec<BoxSpec>,
+    pub solids: Vec<SolidSpec>,
     /// Particle spacing and smoothing length.
     pub particles: ParticleParams,
     /// Fluid constants.
@@ -221,6 +221,73 @@ impl BoxSpec {
     pub fn aabb(&self) -> Aabb {
         Aabb::new(Vec3::from(self.min), Vec3::from(self.max))
     }
+}
+
+/// A static solid (`[[solid]]`). Give one shape: `min` and `max` (a box), `sphere`,
+/// `cylinder` or `mesh`; place it with `scale` (meshes), `rotate` and `translate`:
+/// `world = pivot + translate + R_z·R_y·R_x·(scale ⊙ (p − pivot))`, the pivot a mesh file's
+/// origin or the centre of a box, sphere or cylinder.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidSpec {
+    /// Name (letters, digits, `_`, `-`), unique among solids. Default `solid<i>`, `i` from 0.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// A box's lower corner `[x, y, z]`, metres (with `max`).
+    #[serde(default)]
+    pub min: Option<[f32; 3]>,
+    /// A box's upper corner `[x, y, z]`, metres (with `min`).
+    #[serde(default)]
+    pub max: Option<[f32; 3]>,
+    /// A sphere.
+    #[serde(default)]
+    pub sphere: Option<SphereSpec>,
+    /// A cylinder.
+    #[serde(default)]
+    pub cylinder: Option<CylinderSpec>,
+    /// A closed triangle mesh: an `.obj` or `.stl` file (ASCII or binary), its path relative to
+    /// the scene file.
+    #[serde(default)]
+    pub mesh: Option<std::path::PathBuf>,
+    /// A mesh's scale: one factor or `[x, y, z]`, applied first, in the file's frame. Default 1.
+    #[serde(default)]
+    pub scale: Option<Scale>,
+    /// Rotation, degrees `[x, y, z]`: about x first, then y, then z (the world's axes through
+    /// the pivot). Default none.
+    #[serde(default)]
+    pub rotate: Option<[f32; 3]>,
+    /// Translation `[x, y, z]`, metres, applied last. Default none.
+    #[serde(default)]
+    pub translate: Option<[f32; 3]>,
+}
+
+/// A mesh's scale factor: uniform or per axis.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Scale {
+    Uniform(f32),
+    Axes([f32; 3]),
+}
+
+impl Scale {
+    pub fn vector(self) -> Vec3 {
+        match self {
+            Scale::Uniform(k) => Vec3::splat(k),
+            Scale::Axes(a) => Vec3::from(a),
+        }
+    }
+}
+
+/// A cylinder: its axis from `from` to `to`, metres, and its radius.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderSpec {
+    /// One end's centre `[x, y, z]`, metres.
+    pub from: [f32; 3],
+    /// The other end's centre `[x, y, z]`, metres.
+    pub to: [f32; 3],
+    /// Radius, metres.
+    pub radius: f32,
 }
 
 /// A sphere, metres.

@@ -1,11 +1,14 @@
 //! Validation of a parsed scene: ranges and contradictions, each refused with the field's
 //! line before any step runs.
 
+use std::path::Path;
+
 use glam::Vec3;
 
 use super::error::{Locator, SceneError};
 use super::schema::*;
 use crate::geometry::Aabb;
+use crate::solid::{Declared, Form, MeshError, Placement, Shape, TriangleMesh};
 
 /// The most particle sets a run can hold (blocks plus run-time selections).
 pub const MAX_SETS: usize = 64;
@@ -71,11 +74,11 @@ pub fn block_bounds(b: &BlockSpec) -> Option<Aabb> {
 
 /// Validate every table of `spec`, in the order of the scene format's documentation; the first
 /// problem found is the error.
-pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
+pub fn validate(spec: &SceneSpec, loc: &Locator, base: &Path) -> Result<Vec<Declared>, SceneError> {
     let container = check_box(&spec.container, "container", loc)?;
     check_particles(spec, container, loc)?;
     check_fluid(&spec.fluid, loc)?;
-    let solids = check_solids(spec, container, loc)?;
+    let solids = check_solids(spec, container, loc, base)?;
     let reach = check_blocks(spec, container, &solids, loc)?;
     check_time(&spec.time, loc)?;
     let g = check_effects(spec, loc)?;
@@ -85,7 +88,8 @@ pub fn validate(spec: &SceneSpec, loc: &Locator) -> Result<(), SceneError> {
     check_mac(spec, container, loc)?;
     check_forces(spec, loc)?;
     // What the mode needs: `mac` a closed, filled domain; `mixed` its layers and mesh.
-    super::layout::check_mode(spec).map_err(|e| loc.error(&e.field, e.message))
+    super::layout::check_mode(spec, &solids).map_err(|e| loc.error(&e.field, e.message))?;
+    Ok(solids)
 }
 
 /// `[particles]` and `[density]`: the spacing, the lattice it puts in the container, `h`.
@@ -177,18 +181,179 @@ fn check_fluid(f: &FluidParams, loc: &Locator) -> Result<(), SceneError> {
     Ok(())
 }
 
-/// `[[solid]]`: each box inside the container; their bounds.
-fn check_solids(spec: &SceneSpec, container: Aabb, loc: &Locator) -> Result<Vec<Aabb>, SceneError> {
-    let mut solids = Vec::new();
-    for (i, b) in spec.solids.iter().enumerate() {
+/// `[[solid]]`: each solid's one shape, its placement and its mesh file, named, inside the
+/// container, and small enough against the spacing for its distance field.
+fn check_solids(
+    spec: &SceneSpec,
+    container: Aabb,
+    loc: &Locator,
+    base: &Path,
+) -> Result<Vec<Declared>, SceneError> {
+    let mut solids: Vec<Declared> = Vec::new();
+    for (i, so) in spec.solids.iter().enumerate() {
         let field = format!("solid[{i}]");
-        let a = check_box(b, &field, loc)?;
-        if !container.contains_box(&a) {
-            return Err(loc.error(&field, "solid box lies (partly) outside the container"));
+        let name = so.name.clone().unwrap_or_else(|| format!("solid{i}"));
+        if !valid_name(&name) {
+            return Err(loc.error(
+                &format!("{field}.name"),
+                format!("`{name}` is not a valid solid name (letters, digits, `_`, `-`)"),
+            ));
         }
-        solids.push(a);
+        if solids.iter().any(|d| d.name == name) {
+            return Err(loc.error(
+                &format!("{field}.name"),
+                format!("solid name `{name}` is used twice"),
+            ));
+        }
+        let shape = solid_shape(so, &field, &name, loc, base)?;
+        let bounds = shape.bounds();
+        if !container.contains_box(&bounds) {
+            return Err(loc.error(
+                &field,
+                format!(
+                    "solid `{name}` lies (partly) outside the container: it spans {:?} to {:?}",
+                    bounds.min.to_array(),
+                    bounds.max.to_array()
+                ),
+            ));
+        }
+        let (cell, pad) = crate::solid::field_grid(&spec.particles);
+        let nodes = crate::solid::Solid::field_nodes(&shape, cell, pad);
+        if nodes > crate::solid::sdf::MAX_NODES {
+            return Err(loc.error(
+                &field,
+                format!(
+                    "solid `{name}` is too large for the spacing: its distance field (cells of \
+                     half the spacing) would have {nodes:.3e} nodes, more than {:.3e}; use a \
+                     larger spacing or split the solid",
+                    crate::solid::sdf::MAX_NODES
+                ),
+            ));
+        }
+        solids.push(Declared { name, shape });
     }
     Ok(solids)
+}
+
+/// One solid's shape: exactly one of a box, `sphere`, `cylinder` or `mesh`, placed.
+fn solid_shape(
+    so: &SolidSpec,
+    field: &str,
+    name: &str,
+    loc: &Locator,
+    base: &Path,
+) -> Result<Shape, SceneError> {
+    let given = [
+        so.min.is_some() || so.max.is_some(),
+        so.sphere.is_some(),
+        so.cylinder.is_some(),
+        so.mesh.is_some(),
+    ];
+    if given.iter().filter(|&&g| g).count() != 1 {
+        return Err(loc.error(
+            field,
+            format!(
+                "solid `{name}` needs exactly one shape: `min` and `max` (a box), `sphere`, \
+                 `cylinder` or `mesh`"
+            ),
+        ));
+    }
+    for (key, v) in [("rotate", so.rotate), ("translate", so.translate)] {
+        if v.is_some_and(|v| !finite3(v)) {
+            return Err(loc.error(&format!("{field}.{key}"), "must be finite numbers"));
+        }
+    }
+    if so.scale.is_some() && so.mesh.is_none() {
+        return Err(loc.error(
+            &format!("{field}.scale"),
+            "only a mesh takes `scale`; give a box, sphere or cylinder its own size",
+        ));
+    }
+    let rotation = Placement::rotation_from_degrees(so.rotate.unwrap_or_default());
+    let translate = Vec3::from(so.translate.unwrap_or_default());
+    let posed = |form: Form, pivot: Vec3| Shape::Posed {
+        form,
+        placement: Placement {
+            pivot,
+            translate,
+            rotation,
+        },
+    };
+    if so.min.is_some() || so.max.is_some() {
+        let (Some(min), Some(max)) = (so.min, so.max) else {
+            return Err(loc.error(
+                field,
+                format!("solid `{name}`: a box needs both `min` and `max`"),
+            ));
+        };
+        let b = check_box(&BoxSpec { min, max }, field, loc)?;
+        let b = Aabb::new(b.min + translate, b.max + translate);
+        return Ok(if rotation == glam::Quat::IDENTITY {
+            Shape::Aabb(b)
+        } else {
+            posed(
+                Form::Cuboid {
+                    center: b.center() - translate,
+                    half: 0.5 * b.size(),
+                },
+                b.center() - translate,
+            )
+        });
+    }
+    if let Some(sp) = so.sphere {
+        if !finite3(sp.center) || !(sp.radius.is_finite() && sp.radius > 0.0) {
+            return Err(loc.error(
+                &format!("{field}.sphere"),
+                "needs a finite centre and a positive radius",
+            ));
+        }
+        let center = Vec3::from(sp.center);
+        return Ok(posed(
+            Form::Sphere {
+                center,
+                radius: sp.radius,
+            },
+            center,
+        ));
+    }
+    if let Some(cy) = so.cylinder {
+        let (from, to) = (Vec3::from(cy.from), Vec3::from(cy.to));
+        if !finite3(cy.from) || !finite3(cy.to) || !(cy.radius.is_finite() && cy.radius > 0.0) {
+            return Err(loc.error(
+                &format!("{field}.cylinder"),
+                "needs finite ends and a positive radius",
+            ));
+        }
+        if (to - from).length() <= 0.0 {
+            return Err(loc.error(
+                &format!("{field}.cylinder"),
+                "its ends `from` and `to` must differ",
+            ));
+        }
+        let form = Form::Cylinder {
+            from,
+            to,
+            radius: cy.radius,
+        };
+        return Ok(posed(form, 0.5 * (from + to)));
+    }
+    let file = so.mesh.as_ref().expect("one shape is given");
+    let at = |e: MeshError| loc.error(&format!("{field}.mesh"), format!("solid `{name}`: {e}"));
+    let scale = so.scale.map_or(Vec3::ONE, Scale::vector);
+    if !scale.is_finite() || scale.cmpeq(Vec3::ZERO).any() {
+        return Err(loc.error(
+            &format!("{field}.scale"),
+            format!(
+                "must be finite and non-zero on every axis, got {:?}",
+                scale.to_array()
+            ),
+        ));
+    }
+    let mesh = TriangleMesh::load(&base.join(file)).map_err(at)?;
+    mesh.check(true).map_err(at)?;
+    let mesh = mesh.scaled(scale);
+    let form = Form::mesh(std::sync::Arc::new(mesh)).map_err(at)?;
+    Ok(posed(form, Vec3::ZERO))
 }
 
 /// How high and how fast the scene's fluid starts: what the speed of sound must dominate.
@@ -204,7 +369,7 @@ struct Reach {
 fn check_blocks(
     spec: &SceneSpec,
     container: Aabb,
-    solids: &[Aabb],
+    solids: &[Declared],
     loc: &Locator,
 ) -> Result<Reach, SceneError> {
     let s = spec.particles.spacing;
@@ -268,7 +433,7 @@ fn check_blocks(
                 format!("block `{}` is smaller than one particle spacing", b.name),
             ));
         }
-        if solids.iter().any(|so| so.contains_box(&bounds)) {
+        if (solids.iter()).any(|so| matches!(so.shape, Shape::Aabb(b) if b.contains_box(&bounds))) {
             return Err(loc.error(
                 &field,
                 format!("block `{}` lies entirely inside a solid", b.name),

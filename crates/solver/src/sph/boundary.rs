@@ -34,6 +34,7 @@ use rayon::prelude::*;
 
 use super::grid::{CellLayout, NeighbourGrid};
 use crate::geometry::Aabb;
+use crate::solid::Solid;
 
 /// Static boundary particles, packed for the SPH pass.
 #[derive(Clone, Debug)]
@@ -50,7 +51,7 @@ pub struct Boundary {
 #[derive(Clone, Debug)]
 pub struct Walls {
     pub container: Aabb,
-    pub solids: Vec<Aabb>,
+    pub solids: Vec<Solid>,
     /// Distance kept from every wall by the guard, metres.
     pub margin: f32,
 }
@@ -58,7 +59,7 @@ pub struct Walls {
 impl Walls {
     /// True when `p` is in the fluid region (inside the container, outside every solid).
     pub fn is_fluid(&self, p: Vec3) -> bool {
-        self.container.contains(p) && !self.solids.iter().any(|s| s.contains_strict(p, 0.0))
+        self.container.contains(p) && !self.solids.iter().any(|s| s.contains(p))
     }
 
     /// Put `x` back into the fluid region if it left it; remove the velocity component
@@ -80,32 +81,7 @@ impl Walls {
             }
         }
         for s in &self.solids {
-            if s.contains_strict(*x, -self.margin) {
-                // Leave through the nearest face.
-                let below = *x - s.min;
-                let above = s.max - *x;
-                let (mut best, mut axis, mut up) = (f32::INFINITY, 0, false);
-                for k in 0..3 {
-                    if below[k] < best {
-                        best = below[k];
-                        axis = k;
-                        up = false;
-                    }
-                    if above[k] < best {
-                        best = above[k];
-                        axis = k;
-                        up = true;
-                    }
-                }
-                if up {
-                    x[axis] = s.max[axis] + self.margin;
-                    v[axis] = v[axis].max(0.0);
-                } else {
-                    x[axis] = s.min[axis] - self.margin;
-                    v[axis] = v[axis].min(0.0);
-                }
-                fixed = true;
-            }
+            fixed |= s.guard(x, v, self.margin);
         }
         fixed
     }
@@ -119,6 +95,7 @@ impl Boundary {
         let c = walls.container;
         let reach = layers as f32 * spacing;
         let mut pts = Vec::new();
+        let exact: Vec<Aabb> = walls.solids.iter().filter_map(Solid::exact_box).collect();
         // The fluid lattice is `c.min + s/2 + k·s`; extend it `layers` beyond each wall.
         let n = ((c.size() / spacing).round().as_ivec3()).max(glam::IVec3::ONE);
         for kz in -layers..n.z + layers {
@@ -126,20 +103,30 @@ impl Boundary {
                 for kx in -layers..n.x + layers {
                     let p = c.min
                         + (Vec3::new(kx as f32, ky as f32, kz as f32) + Vec3::splat(0.5)) * spacing;
-                    let inside_container = c.contains_strict(p, 0.0);
-                    let in_wall = !inside_container;
-                    let in_solid = walls.solids.iter().any(|s| {
-                        s.contains_strict(p, 0.0) && {
-                            // Only the solid's outer shell within the kernel's reach.
-                            let depth = (p - s.min).min(s.max - p).min_element();
-                            depth <= reach
-                        }
+                    let in_wall = !c.contains_strict(p, 0.0);
+                    // A box's outer shell within the kernel's reach.
+                    let in_box = exact.iter().any(|b| {
+                        b.contains_strict(p, 0.0)
+                            && (p - b.min).min(b.max - p).min_element() <= reach
                     });
-                    if in_wall || in_solid {
+                    if in_wall || in_box {
                         pts.push(p);
                     }
                 }
             }
+        }
+        // Every other solid's shell, on the lattice turned with it; where solids overlap, the
+        // boxes' particles and then the earlier solid's stand.
+        for (k, solid) in walls.solids.iter().enumerate() {
+            if solid.exact_box().is_some() {
+                continue;
+            }
+            let earlier = &walls.solids[..k];
+            pts.extend(solid.shell(c.min, spacing, reach, |p| {
+                c.contains_strict(p, 0.0)
+                    && !exact.iter().any(|b| b.contains_strict(p, 0.0))
+                    && !earlier.iter().any(|e| e.contains(p))
+            }));
         }
         let mut grid = NeighbourGrid::new(layout);
         grid.build(&pts, None);

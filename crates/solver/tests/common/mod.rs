@@ -87,7 +87,7 @@ pub fn assert_contained(world: &World, context: &str) {
         );
         for s in &world.walls().solids {
             assert!(
-                !s.contains_strict(*x, 0.0),
+                !s.contains(*x),
                 "{context}: particle {} at {x:?} inside a solid",
                 world.particles().id[i]
             );
