@@ -107,11 +107,6 @@ fn saved_recording_holds_frames_classes_metrics_and_static_scene() {
         assert!(e.static_components.contains("Points3D:class_ids"));
         assert!(e.temporal_components.contains("Points3D:positions"));
     }
-    assert!(
-        (s.entity("scene/solids/pillar").unwrap().static_components)
-            .contains("Mesh3D:triangle_indices"),
-        "a solid is a mesh"
-    );
     for p in ["scene/container", "scene/solids/pillar", "scene/file"] {
         let e = s.entity(p).unwrap();
         assert!(
@@ -127,8 +122,12 @@ fn saved_recording_holds_frames_classes_metrics_and_static_scene() {
         s.entity("scene/stages").unwrap().texts(),
         vec![info.stages.join("\n").as_str()]
     );
-    let solids = s.entity("scene/solids").unwrap();
-    assert_eq!(solids.rows[0].counts.get("Boxes3D:half_sizes"), Some(&1));
+    // The box solid: twelve triangles.
+    let solids = s.entity("scene/solids/pillar").unwrap();
+    assert_eq!(
+        solids.rows[0].counts.get("Mesh3D:triangle_indices"),
+        Some(&12)
+    );
 
     // Every frame on both timelines, and per-class point counts matching the frame.
     for (k, c) in ParticleClass::ALL.into_iter().enumerate() {

@@ -207,7 +207,7 @@ impl World {
             clamp_negative: spec.fluid.clamp_negative_pressure,
         };
         let container = spec.container.aabb();
-        let (cell, pad) = crate::solid::field_grid(&spec.particles);
+        let (cell, pad) = crate::solid::field_grid(s, h);
         let solids = (scene.solids.iter())
             .map(|d| Solid::new(d.name.clone(), d.shape.clone(), cell, pad))
             .collect();

@@ -217,7 +217,7 @@ fn check_solids(
                 ),
             ));
         }
-        let (cell, pad) = crate::solid::field_grid(&spec.particles);
+        let (cell, pad) = crate::solid::field_grid(spec.particles.spacing, spec.particles.h());
         let nodes = crate::solid::Solid::field_nodes(&shape, cell, pad);
         if nodes > crate::solid::sdf::MAX_NODES {
             return Err(loc.error(
@@ -338,7 +338,11 @@ fn solid_shape(
         return Ok(posed(form, 0.5 * (from + to)));
     }
     let file = so.mesh.as_ref().expect("one shape is given");
-    let at = |e: MeshError| loc.error(&format!("{field}.mesh"), format!("solid `{name}`: {e}"));
+    let path = base.join(file);
+    let at = |e: MeshError| {
+        let msg = format!("solid `{name}`, mesh {}: {e}", path.display());
+        loc.error(&format!("{field}.mesh"), msg)
+    };
     let scale = so.scale.map_or(Vec3::ONE, Scale::vector);
     if !scale.is_finite() || scale.cmpeq(Vec3::ZERO).any() {
         return Err(loc.error(
@@ -349,7 +353,7 @@ fn solid_shape(
             ),
         ));
     }
-    let mesh = TriangleMesh::load(&base.join(file)).map_err(at)?;
+    let mesh = TriangleMesh::load(&path).map_err(at)?;
     mesh.check(true).map_err(at)?;
     let mesh = mesh.scaled(scale);
     let form = Form::mesh(std::sync::Arc::new(mesh)).map_err(at)?;

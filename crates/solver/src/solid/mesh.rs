@@ -39,7 +39,8 @@ impl std::fmt::Display for MeshError {
 }
 
 impl TriangleMesh {
-    /// Read `path`: `.obj` or `.stl` (by extension, case-insensitive).
+    /// Read `path`: `.obj` or `.stl` (by extension, case-insensitive). Errors do not repeat the
+    /// path: the caller names it.
     pub fn load(path: &Path) -> Result<TriangleMesh, MeshError> {
         let ext = path
             .extension()

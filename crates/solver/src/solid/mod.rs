@@ -218,9 +218,8 @@ pub struct Declared {
 /// The distance field's grid for a run's particles: cells of half the spacing, reaching the
 /// kernel's support plus two spacings beyond the solid (the boundary particles' shell and the
 /// guard's margin lie within it).
-pub fn field_grid(p: &crate::scene::ParticleParams) -> (f32, f32) {
-    let s = p.spacing;
-    (0.5 * s, 2.0 * p.h() + 2.0 * s)
+pub fn field_grid(spacing: f32, h: f32) -> (f32, f32) {
+    (0.5 * spacing, 2.0 * h + 2.0 * spacing)
 }
 
 /// A solid's shape as the scene gives it, before the run's spacing is known.
