@@ -49,7 +49,8 @@ fn write_obj(dir: &Path, name: &str, vertices: &str, faces: &[[u32; 3]]) {
     std::fs::write(dir.join(name), text).unwrap();
 }
 
-const CUBE_VERTICES: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n";
+const CUBE_VERTICES: &str =
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n";
 const CUBE_FACES: [[u32; 3]; 12] = [
     [1, 5, 7],
     [1, 7, 3],
@@ -78,8 +79,11 @@ fn assert_mesh_error(e: &SceneError, text: &str, wants: &[&str]) {
 fn a_closed_cube_mesh_scaled_into_the_container_is_accepted() {
     let dir = folder("good");
     write_obj(&dir, "cube.obj", CUBE_VERTICES, &CUBE_FACES);
-    let scene = parse_in(&dir, "mesh = \"cube.obj\"\nscale = 0.2\ntranslate = [0.4, 0.0, 0.4]")
-        .unwrap_or_else(|e| panic!("{e}"));
+    let scene = parse_in(
+        &dir,
+        "mesh = \"cube.obj\"\nscale = 0.2\ntranslate = [0.4, 0.0, 0.4]",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(scene.solids[0].name, "rock");
 }
 
@@ -88,7 +92,11 @@ fn a_missing_mesh_file_is_named() {
     let dir = folder("missing");
     let shape = "mesh = \"nowhere.stl\"";
     let e = parse_in(&dir, shape).unwrap_err();
-    assert_mesh_error(&e, &SCENE.replace("SHAPE", shape), &["nowhere.stl", "rock", "no such file"]);
+    assert_mesh_error(
+        &e,
+        &SCENE.replace("SHAPE", shape),
+        &["nowhere.stl", "rock", "no such file"],
+    );
 }
 
 #[test]
@@ -97,7 +105,11 @@ fn an_open_mesh_is_refused_with_its_count_of_open_edges() {
     write_obj(&dir, "lid_off.obj", CUBE_VERTICES, &CUBE_FACES[..10]);
     let shape = "mesh = \"lid_off.obj\"\nscale = 0.2";
     let e = parse_in(&dir, shape).unwrap_err();
-    assert_mesh_error(&e, &SCENE.replace("SHAPE", shape), &["not closed", "4 open edges", "rock"]);
+    assert_mesh_error(
+        &e,
+        &SCENE.replace("SHAPE", shape),
+        &["not closed", "4 open edges", "rock"],
+    );
 }
 
 #[test]
@@ -108,13 +120,22 @@ fn a_zero_area_triangle_is_refused() {
     write_obj(&dir, "sliver.obj", CUBE_VERTICES, &faces);
     let shape = "mesh = \"sliver.obj\"\nscale = 0.2";
     let e = parse_in(&dir, shape).unwrap_err();
-    assert_mesh_error(&e, &SCENE.replace("SHAPE", shape), &["1 degenerate", "triangle 13"]);
+    assert_mesh_error(
+        &e,
+        &SCENE.replace("SHAPE", shape),
+        &["1 degenerate", "triangle 13"],
+    );
 }
 
 #[test]
 fn a_vertex_that_is_not_a_number_is_refused() {
     let dir = folder("nan");
-    write_obj(&dir, "nan.obj", &CUBE_VERTICES.replace("v 1 1 1", "v 1 nan 1"), &CUBE_FACES);
+    write_obj(
+        &dir,
+        "nan.obj",
+        &CUBE_VERTICES.replace("v 1 1 1", "v 1 nan 1"),
+        &CUBE_FACES,
+    );
     let shape = "mesh = \"nan.obj\"\nscale = 0.2";
     let e = parse_in(&dir, shape).unwrap_err();
     assert_mesh_error(&e, &SCENE.replace("SHAPE", shape), &["nan.obj"]);
@@ -124,10 +145,16 @@ fn a_vertex_that_is_not_a_number_is_refused() {
 fn a_solid_reaching_outside_the_container_is_refused() {
     let dir = folder("outside");
     write_obj(&dir, "cube.obj", CUBE_VERTICES, &CUBE_FACES);
-    let e = parse_in(&dir, "mesh = \"cube.obj\"\nscale = 0.5\ntranslate = [0.8, 0.0, 0.0]")
-        .unwrap_err();
+    let e = parse_in(
+        &dir,
+        "mesh = \"cube.obj\"\nscale = 0.5\ntranslate = [0.8, 0.0, 0.0]",
+    )
+    .unwrap_err();
     assert_eq!(e.field, "solid[0]", "{e}");
-    assert!(e.to_string().contains("`rock` lies (partly) outside"), "{e}");
+    assert!(
+        e.to_string().contains("`rock` lies (partly) outside"),
+        "{e}"
+    );
 }
 
 #[test]

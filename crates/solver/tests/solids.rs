@@ -1,6 +1,6 @@
 //! Solids of any shape (`[[solid]]` with `mesh`, `sphere`, `cylinder`, `rotate`): a box given as
-//! a mesh runs as the same box given by its corners, a tank in a tilted vessel settles level
-//! and hydrostatic, and liquid slides down a frictionless incline at `g·sin θ`.
+//! a mesh runs as the same box given by its corners. The tilted vessel's pool settling level is
+//! in the long tier (`crates/validation/tests/solids.rs`: 5 s of settling).
 
 mod common;
 
