@@ -14,7 +14,7 @@ use glam::Vec3;
 
 /// The most triangles a solid's mesh may have: its signed distance grid is built with one
 /// nearest-triangle query per node through a bounding volume tree, so this bounds the build
-/// (`benches/solid_build.rs` measures 100 000 triangles).
+/// (the build of a 100 000-triangle mesh is not yet measured).
 pub const MAX_TRIANGLES: usize = 2_000_000;
 
 /// A triangle's area below this fraction of the mesh's bounding-box diagonal squared counts as
