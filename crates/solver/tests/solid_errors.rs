@@ -5,27 +5,17 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::scene::tank;
 use macsph_solver::scene::{Scene, SceneError};
 
-const SCENE: &str = r#"
-[container]
-min = [0.0, 0.0, 0.0]
-max = [1.0, 1.0, 1.0]
-
-[particles]
-spacing = 0.05
-
-[fluid]
-speed_of_sound = 20.0
-
-[[block]]
-name = "water"
-box = { min = [0.0, 0.0, 0.0], max = [1.0, 0.3, 1.0] }
-
-[[solid]]
-name = "rock"
-SHAPE
-"#;
+/// A pool in a 1 m box with the solid `rock`, its lines `shape`.
+fn scene_text(shape: &str) -> String {
+    let pool =
+        tank([1.0, 1.0, 1.0], 0.05)
+            .sound(20.0)
+            .block("water", [0.0, 0.0, 0.0], [1.0, 0.3, 1.0]);
+    format!("{}\n[[solid]]\nname = \"rock\"\n{shape}\n", pool.text())
+}
 
 /// A folder of its own for this test's files.
 fn folder(test: &str) -> PathBuf {
@@ -36,8 +26,7 @@ fn folder(test: &str) -> PathBuf {
 
 /// The scene with `shape` as the solid's lines, as the file `dir/scene.toml`.
 fn parse_in(dir: &Path, shape: &str) -> Result<Scene, SceneError> {
-    let text = SCENE.replace("SHAPE", shape);
-    Scene::parse(&dir.join("scene.toml"), text)
+    Scene::parse(&dir.join("scene.toml"), scene_text(shape))
 }
 
 /// An OBJ file of the unit cube's vertices and the given faces (1-based).
@@ -94,7 +83,7 @@ fn a_missing_mesh_file_is_named() {
     let e = parse_in(&dir, shape).unwrap_err();
     assert_mesh_error(
         &e,
-        &SCENE.replace("SHAPE", shape),
+        &scene_text(shape),
         &["nowhere.stl", "rock", "no such file"],
     );
 }
@@ -107,7 +96,7 @@ fn an_open_mesh_is_refused_with_its_count_of_open_edges() {
     let e = parse_in(&dir, shape).unwrap_err();
     assert_mesh_error(
         &e,
-        &SCENE.replace("SHAPE", shape),
+        &scene_text(shape),
         &["not closed", "4 open edges", "rock"],
     );
 }
@@ -120,11 +109,7 @@ fn a_zero_area_triangle_is_refused() {
     write_obj(&dir, "sliver.obj", CUBE_VERTICES, &faces);
     let shape = "mesh = \"sliver.obj\"\nscale = 0.2";
     let e = parse_in(&dir, shape).unwrap_err();
-    assert_mesh_error(
-        &e,
-        &SCENE.replace("SHAPE", shape),
-        &["1 degenerate", "triangle 13"],
-    );
+    assert_mesh_error(&e, &scene_text(shape), &["1 degenerate", "triangle 13"]);
 }
 
 #[test]
@@ -138,7 +123,7 @@ fn a_vertex_that_is_not_a_number_is_refused() {
     );
     let shape = "mesh = \"nan.obj\"\nscale = 0.2";
     let e = parse_in(&dir, shape).unwrap_err();
-    assert_mesh_error(&e, &SCENE.replace("SHAPE", shape), &["nan.obj"]);
+    assert_mesh_error(&e, &scene_text(shape), &["nan.obj"]);
 }
 
 #[test]

@@ -287,17 +287,11 @@ fn solid_shape(
             ));
         };
         let b = check_box(&BoxSpec { min, max }, field, loc)?;
-        let b = Aabb::new(b.min + translate, b.max + translate);
         return Ok(if rotation == glam::Quat::IDENTITY {
-            Shape::Aabb(b)
+            Shape::Aabb(Aabb::new(b.min + translate, b.max + translate))
         } else {
-            posed(
-                Form::Cuboid {
-                    center: b.center() - translate,
-                    half: 0.5 * b.size(),
-                },
-                b.center() - translate,
-            )
+            let (center, half) = (b.center(), 0.5 * b.size());
+            posed(Form::Cuboid { center, half }, center)
         });
     }
     if let Some(sp) = so.sphere {

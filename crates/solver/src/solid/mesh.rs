@@ -46,20 +46,17 @@ impl TriangleMesh {
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
             .unwrap_or_default();
-        let show = path.display();
         if !path.is_file() {
-            return Err(MeshError(format!(
-                "cannot read the mesh file {show}: no such file"
-            )));
+            return Err(MeshError("cannot read the file: no such file".into()));
         }
         let mesh = match ext.as_str() {
             "obj" => Self::load_obj(path),
             "stl" => Self::load_stl(path),
-            _ => Err(format!("the mesh file {show} must end in .obj or .stl")),
+            _ => Err("its name must end in .obj or .stl".into()),
         }
-        .map_err(|e| MeshError(format!("cannot read the mesh file {show}: {e}")))?;
+        .map_err(|e| MeshError(format!("cannot read the file: {e}")))?;
         if mesh.triangles.is_empty() {
-            return Err(MeshError(format!("the mesh file {show} holds no triangle")));
+            return Err(MeshError("the file holds no triangle".into()));
         }
         Ok(mesh)
     }

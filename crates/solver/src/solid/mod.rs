@@ -106,10 +106,7 @@ impl Form {
     /// The signed distance from the local point `p` to the surface, metres: negative inside.
     pub fn signed_distance(&self, p: Vec3) -> f32 {
         match self {
-            Form::Cuboid { center, half } => {
-                let q = (p - *center).abs() - *half;
-                q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
-            }
+            Form::Cuboid { center, half } => box_distance(p - *center, *half),
             Form::Sphere { center, radius } => (p - *center).length() - radius,
             Form::Cylinder { from, to, radius } => {
                 let axis = *to - *from;
@@ -182,15 +179,16 @@ impl Form {
     }
 }
 
+/// The signed distance from `q` to the box `[-half, half]`: exact inside and out (Quílez's
+/// formula: the outside part's length plus the inside part's largest, negative, component).
+#[inline]
+fn box_distance(q: Vec3, half: Vec3) -> f32 {
+    let d = q.abs() - half;
+    d.max(Vec3::ZERO).length() + d.max_element().min(0.0)
+}
+
 /// The twelve triangles of a box, facing out.
 pub fn box_surface(b: &Aabb) -> TriangleMesh {
-    let c = |i: u32| {
-        Vec3::new(
-            if i & 1 == 0 { b.min.x } else { b.max.x },
-            if i & 2 == 0 { b.min.y } else { b.max.y },
-            if i & 4 == 0 { b.min.z } else { b.max.z },
-        )
-    };
     let quads = [
         [0, 4, 6, 2], // x min
         [1, 3, 7, 5], // x max
@@ -200,7 +198,7 @@ pub fn box_surface(b: &Aabb) -> TriangleMesh {
         [4, 5, 7, 6], // z max
     ];
     TriangleMesh {
-        vertices: (0..8).map(c).collect(),
+        vertices: corners(b).to_vec(),
         triangles: quads
             .iter()
             .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
@@ -250,14 +248,10 @@ impl Shape {
     }
 
     /// The exact signed distance to the surface at the world point `p`, metres (negative
-    /// inside); for a box, exact inside and a lower bound outside is not needed: exact too.
+    /// inside).
     pub fn signed_distance(&self, p: Vec3) -> f32 {
         match self {
-            Shape::Aabb(b) => Form::Cuboid {
-                center: b.center(),
-                half: 0.5 * b.size(),
-            }
-            .signed_distance(p),
+            Shape::Aabb(b) => box_distance(p - b.center(), 0.5 * b.size()),
             Shape::Posed { form, placement } => form.signed_distance(placement.to_local(p)),
         }
     }
@@ -353,10 +347,7 @@ impl Solid {
     #[inline]
     pub fn distance(&self, p: Vec3) -> f32 {
         match &self.reading {
-            Reading::Exact(b) => {
-                let q = (p - b.center()).abs() - 0.5 * b.size();
-                q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
-            }
+            Reading::Exact(b) => box_distance(p - b.center(), 0.5 * b.size()),
             Reading::Field(f) => f.distance(p),
         }
     }
@@ -460,11 +451,9 @@ impl Solid {
             for ky in k0.y..=k1.y {
                 for kx in k0.x..=k1.x {
                     let q = (Vec3::new(kx as f32, ky as f32, kz as f32) + 0.5) * spacing;
-                    let p = if turn == Quat::IDENTITY {
-                        origin + q
-                    } else {
-                        origin + turn * q
-                    };
+                    // The identity turns `q` exactly: an unturned solid's points are the
+                    // fluid lattice's.
+                    let p = origin + turn * q;
                     if self.contains(p) && self.distance(p) >= -reach && keep(p) {
                         pts.push(p);
                     }

@@ -1,7 +1,8 @@
 //! Solid walls as boundary particles.
 //!
 //! Model: dummy boundary particles on the fluid's own lattice, filling every solid (the
-//! container's six walls and each static box) to the depth the kernel reaches from the
+//! container's six walls, each static box, and every other solid on the lattice turned with it:
+//! [`crate::solid::Solid::shell`]) to the depth the kernel reaches from the
 //! fluid side, `⌈(2h − s/2)/s⌉` layers, so a fluid particle at a wall sees a full
 //! neighbourhood. Each carries the mass-equivalent `ψ = ρ0·s³` and acts as the fluid
 //! particle's mirror image. In the pressure force it takes the particle's density and the
