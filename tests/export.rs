@@ -599,3 +599,41 @@ fn a_recording_converts_to_the_particles_the_run_exported() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Each solid's surface is written once beside the frames, `<scene>_solid_<name>.obj`, in world
+/// coordinates: the two cylinders of `scenes/hard/curved_gap.toml` (radius 0.04 m, axes along
+/// z at x = 0.22 m), every vertex on a cylinder's round face or on one of its ends.
+#[test]
+fn each_solid_s_surface_is_written_once_beside_the_frames() {
+    let dir = scratch("solids");
+    let mut world = common::world("hard/curved_gap.toml");
+    export_run(&mut world, &dir, vec![ExportFormat::Ply], 3);
+    let solid_files = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().contains("_solid_"))
+        .count();
+    assert_eq!(solid_files, 2, "one file per solid");
+    for (name, axis_y) in [("lower", 0.06f32), ("upper", 0.165)] {
+        let path = dir.join(format!("curved_gap_solid_{name}.obj"));
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+        let vertices: Vec<[f32; 3]> = (text.lines())
+            .filter_map(|l| l.strip_prefix("v "))
+            .map(|l| {
+                let v: Vec<f32> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                [v[0], v[1], v[2]]
+            })
+            .collect();
+        let faces = text.lines().filter(|l| l.starts_with("f ")).count();
+        assert!(
+            vertices.len() >= 16 && faces >= 2 * vertices.len() - 4,
+            "{path:?}"
+        );
+        for v in &vertices {
+            let radial = ((v[0] - 0.22).powi(2) + (v[1] - axis_y).powi(2)).sqrt();
+            let on_side = (radial - 0.04).abs() < 1e-4;
+            let on_end = radial < 0.04 + 1e-4 && (v[2].abs() < 1e-5 || (v[2] - 0.04).abs() < 1e-5);
+            assert!(on_side || on_end, "{name}: vertex {v:?} off the cylinder");
+        }
+    }
+}

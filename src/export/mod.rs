@@ -6,6 +6,7 @@
 //! | PLY, binary little-endian | `<scene>_<frame:05>.ply` | `ply-rs-bw` (the PLY crate Rerun already uses) | Blender, Houdini, MeshLab |
 //! | legacy VTK, binary (big-endian, as the format requires), `UNSTRUCTURED_GRID` with one vertex cell per particle | `<scene>_<frame:05>.vtk` | `vtkio` | ParaView, VisIt, meshio |
 //! | surface mesh, Wavefront OBJ or binary PLY | `<scene>_surface_<frame:05>.obj` / `.ply` | [`surface`], meshed by `splashsurf_lib` | every 3D tool |
+//! | each solid's surface, once per run, as the surfaces' format | `<scene>_solid_<name>.obj` / `.ply` | the solid's triangles, world coordinates | every 3D tool |
 //!
 //! Every particle file holds, per particle: the position (`x y z`, m), the stable `id`, the
 //! `class` (0 SPH, 1 MIXA, 2 MIXB, 3 MAC), the velocity (`vx vy vz`, m/s), `density`
@@ -41,7 +42,7 @@ use crossbeam_channel::{bounded, Receiver, Sender};
 pub use formats::{write_mesh_ply, write_obj, write_ply, write_vtk};
 pub use surface::{SurfaceMesh, SurfaceParams};
 
-use macsph_solver::observe::{Frame, Observer, RunInfo};
+use macsph_solver::observe::{Frame, Observer, RunInfo, SolidSurface};
 use macsph_solver::particles::ParticleClass;
 
 /// A file format for particles.
@@ -385,6 +386,7 @@ impl Observer for ExportObserver {
             info.rest_density,
             self.rec.take(),
         );
+        writer.write_solids(&info.solids, &self.counters)?;
         let counters = self.counters.clone();
         let report = self.report;
         let handle = std::thread::Builder::new()
@@ -517,6 +519,30 @@ impl FrameWriter {
             surface_formats: opts.surface_formats.clone(),
             rec,
         }
+    }
+
+    /// Writes each solid's surface once, `<scene>_solid_<name>.<ext>` in every mesh format of
+    /// the surfaces (OBJ unless `--surface-format` says otherwise), in world coordinates.
+    fn write_solids(&self, solids: &[SolidSurface], counters: &Counters) -> anyhow::Result<()> {
+        for solid in solids {
+            let mesh = SurfaceMesh {
+                vertices: solid.mesh.vertices.iter().map(|v| v.to_array()).collect(),
+                triangles: solid.mesh.triangles.clone(),
+                normals: Vec::new(),
+            };
+            for &f in &self.surface_formats {
+                let kind = format!("solid_{}", solid.name);
+                let path = self
+                    .dir
+                    .join(format!("{}_{kind}.{}", self.scene, f.extension()));
+                match f {
+                    MeshFormat::Obj => write_atomic(&path, |w| write_obj(w, &mesh))?,
+                    MeshFormat::Ply => write_atomic(&path, |w| write_mesh_ply(w, &mesh))?,
+                }
+                counters.files.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        Ok(())
     }
 
     /// Writes every file of one frame.

@@ -3,7 +3,9 @@
 //! gauge). The liquid fraction of the kernel's open part,
 //! `φ(y) = Σ_j (m_j/ρ0) W_j / (1 − Σ_b (ψ_b/ρ0) W_b)` over fluid particles `j` and wall
 //! particles `b` around the point `g(y)`, is sampled upwards from the floor in steps of `s/4`;
-//! the height is where φ first falls below ½, interpolated between samples. Why the walls
+//! the height is where φ first falls below ½, interpolated between samples; where a solid
+//! stands over the floor's run (a vessel, a shelf over dry ground), the scan goes on from its
+//! top, and the last run found is the surface. Why the walls
 //! divide rather than add: added, a wall within `2h` of the gauge counts as liquid all the way
 //! up, and the gauge beside a wall read the water too high (the dam break's back-wall gauge read
 //! `H = 0.42` where the column had drained to 0.11).
@@ -75,6 +77,7 @@ impl Gauge {
         );
         let c = frame.container;
         let floor = c.min.y;
+        // The liquid fraction at height `y`.
         let phi = |y: f32| -> f32 {
             let g = Vec3A::new(gx, y, gz);
             let (mut liquid, mut wall) = (0.0f32, 0.0f32);
@@ -89,32 +92,76 @@ impl Gauge {
                     }
                 }
             }
-            // A point whose kernel is mostly wall lies inside a solid: it counts as filled, so
-            // that a gauge over a solid box reads the liquid on top of it.
+            // A point whose kernel is mostly wall lies inside a solid (`OPEN`): it counts as
+            // filled, so that a gauge over a solid box reads the liquid on top of it.
             let open = 1.0 - wall;
-            if open < 0.25 {
+            if open < OPEN {
                 1.0
             } else {
                 liquid / open
             }
         };
         let dy = 0.25 * frame.spacing;
-        let mut y_prev = floor;
-        let mut phi_prev = phi(floor);
-        if phi_prev < 0.5 {
-            return floor;
-        }
-        let mut y = floor + dy;
+        // From the floor, and again from the top of every solid over the floor's run (a vessel
+        // or a shelf standing over dry ground): the top of the last run that starts there.
+        let mut surface = floor;
+        let mut y = floor;
         while y <= c.max.y {
             let f = phi(y);
-            if f < 0.5 {
-                let t = (phi_prev - 0.5) / (phi_prev - f).max(1e-12);
-                return y_prev + t * (y - y_prev);
+            if f >= 0.5 {
+                let (mut y_prev, mut phi_prev) = (y, f);
+                y += dy;
+                loop {
+                    if y > c.max.y {
+                        return c.max.y;
+                    }
+                    let f = phi(y);
+                    if f < 0.5 {
+                        let t = (phi_prev - 0.5) / (phi_prev - f).max(1e-12);
+                        surface = y_prev + t * (y - y_prev);
+                        break;
+                    }
+                    (y_prev, phi_prev) = (y, f);
+                    y += dy;
+                }
             }
-            y_prev = y;
-            phi_prev = f;
-            y += dy;
+            // The first sample over the next solid above, if a wall particle stands above.
+            if !self.walls.iter().any(|w| w.y > y && w.y <= c.max.y) {
+                return surface;
+            }
+            let mut inside = false;
+            loop {
+                y += dy;
+                if y > c.max.y {
+                    return surface;
+                }
+                let solid = self.inside_solid(y, k, inv_rho0);
+                if inside && !solid {
+                    break;
+                }
+                inside |= solid;
+            }
         }
-        c.max.y
+        surface
+    }
+
+    /// Whether the gauge's point at height `y` lies inside a solid: its kernel's open part
+    /// (`1 − Σ_b (ψ_b/ρ0) W_b`) under [`OPEN`].
+    fn inside_solid(&self, y: f32, k: &Kernel, inv_rho0: f32) -> bool {
+        let g = Vec3A::new(self.x, y, self.z);
+        let wall: f32 = (self.walls.iter())
+            .map(|q| {
+                let r2 = (g - Vec3A::from_vec4(*q)).length_squared();
+                if r2 < k.support2 {
+                    q.w * inv_rho0 * k.w(r2.sqrt())
+                } else {
+                    0.0
+                }
+            })
+            .sum();
+        1.0 - wall < OPEN
     }
 }
+
+/// The open part of the kernel under which a point counts as inside a solid.
+const OPEN: f32 = 0.25;

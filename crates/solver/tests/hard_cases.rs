@@ -93,3 +93,22 @@ fn drop_in_mixed_mode_for_3000_steps() {
     // The drop's fall from 0.5 m and its impact (about 0.5 s).
     hard::assert_the_long_drop_runs(3_000);
 }
+
+#[test]
+fn fast_jet_onto_a_sharp_edge() {
+    // The jet meets the wedge's edge at 0.017 s and has split on it by 0.06 s.
+    run_case("jet_onto_edge.toml", None, Span::Until(0.08), |_| {});
+}
+
+#[test]
+fn liquid_driven_through_a_narrow_gap_between_curved_solids() {
+    // The surge reaches the cylinders at about 0.15 s and squeezes between them to 0.35 s.
+    run_case("curved_gap.toml", None, Span::Until(0.35), |_| {});
+}
+
+#[test]
+fn dam_break_over_a_cylinder_in_mixed_mode_with_the_thin_band() {
+    // The flood reaches the cylinder at about 0.25 s and passes over and under it.
+    let r = hard::mixed_collapse("mixed_dam_break_cylinder.toml", 0.5);
+    assert!(r.released > 0, "no column released");
+}

@@ -6,8 +6,10 @@
 //! The bundled scenes (71 724 and 68 400 particles) cost about 40 ms per step, a quarter of an
 //! hour per 2 s on two cores; the tests run them at twice the particle spacing (about 9 000
 //! particles) with the MAC cell at 0.025 m: the drop to 0.4 s (its impact at 0.16 s and its
-//! crater), the cubes to 0.7 s (raised, held and dropped at 0.65 s). The long tier runs both
-//! for 2 s, the cubes' splash back at about 0.9 s included
+//! crater), the cubes to 0.7 s (raised, held and dropped at 0.65 s). The drop runs with a fixed
+//! limit and with the thin band, the cubes with the thin band (the run that also holds their
+//! energy to the forces' work); the cubes with a fixed limit, and all four for 2 s with the
+//! cubes' splash back at about 0.9 s, run in the long tier
 //! (`crates/validation/tests/mixed_scenes.rs`); the full-resolution scenes are exercised by
 //! `benches/mixed_vs_sph.rs`.
 
@@ -25,12 +27,6 @@ fn drop_runs_mixed() {
     assert_runs_mixed("drop.toml", DROP_UNTIL);
 }
 
-/// The energy budget counts the work of the scripted forces.
-#[test]
-fn cubes_run_mixed() {
-    assert_runs_mixed("cubes.toml", CUBES_UNTIL);
-}
-
 /// The band never thinner than its thickness by a cell, through the impact, the crater and the
 /// jet.
 #[test]
@@ -38,9 +34,10 @@ fn drop_runs_with_the_thin_band_never_thinner_than_its_thickness() {
     assert_thin_band_rides("drop_thin.toml", DROP_UNTIL, None);
 }
 
-/// While the cubes rise and are held (to 0.65 s), every column whose limit is its own never
-/// more than a cell over its surface less the thickness, nor more than a cell under it for
-/// longer than the band's hold, round the holes they leave.
+/// The energy budget counts the work of the scripted forces. While the cubes rise and are held
+/// (to 0.65 s), every column whose limit is its own never more than a cell over its surface less
+/// the thickness, nor more than a cell under it for longer than the band's hold, round the holes
+/// they leave.
 #[test]
 fn cubes_run_with_the_thin_band_riding_the_holes_the_rising_cubes_leave() {
     assert_thin_band_rides("cubes_thin.toml", CUBES_UNTIL, Some(0.65));

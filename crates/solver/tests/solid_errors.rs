@@ -161,3 +161,36 @@ fn only_a_mesh_takes_a_scale() {
     let e = parse_in(&dir, text).unwrap_err();
     assert_eq!(e.field, "solid[0].scale", "{e}");
 }
+
+/// The pool filled from `from` (a `fill_from` line), round the ball `rock` of radius 0.1 m at
+/// `(0.5, 0.15, 0.5)`.
+fn filled_from(from: &str) -> String {
+    let text = scene_text("sphere = { center = [0.5, 0.15, 0.5], radius = 0.1 }");
+    let block_end = "max = [1.0, 0.3, 1.0] }\n";
+    assert!(text.contains(block_end), "{text}");
+    text.replacen(block_end, &format!("{block_end}fill_from = {from}\n"), 1)
+}
+
+#[test]
+fn a_fill_point_outside_its_block_is_refused() {
+    let text = filled_from("[0.5, 0.6, 0.5]");
+    let e = Scene::parse(Path::new("pool.toml"), text.clone()).unwrap_err();
+    assert_eq!(e.field, "block[0].fill_from", "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "fill_from")), "{e}");
+    assert!(e.to_string().contains("is not inside block `water`"), "{e}");
+}
+
+#[test]
+fn a_fill_point_inside_a_solid_is_refused_naming_the_solid() {
+    let text = filled_from("[0.5, 0.15, 0.5]");
+    let e = Scene::parse(Path::new("pool.toml"), text.clone()).unwrap_err();
+    assert_eq!(e.field, "block[0].fill_from", "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "fill_from")), "{e}");
+    assert!(e.to_string().contains("inside solid `rock`"), "{e}");
+}
+
+#[test]
+fn a_fill_point_in_the_liquid_s_space_is_accepted() {
+    let text = filled_from("[0.2, 0.15, 0.2]");
+    Scene::parse(Path::new("pool.toml"), text).unwrap_or_else(|e| panic!("{e}"));
+}

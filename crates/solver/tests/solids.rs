@@ -1,5 +1,7 @@
 //! Solids of any shape (`[[solid]]` with `mesh`, `sphere`, `cylinder`, `rotate`): a box given as
-//! a mesh runs as the same box given by its corners. The tilted vessel's pool settling level is
+//! a mesh runs as the same box given by its corners; a block flood-filled inside a bowl fills
+//! the bowl's inside only; water at rest in the bundled vessel tilted 30° stays level, its
+//! pressure at depth ρ·g·depth. A pool released into a vessel of rotated boxes settling level is
 //! in the long tier (`crates/validation/tests/solids.rs`: 5 s of settling).
 
 mod common;
@@ -89,4 +91,69 @@ fn a_box_given_as_a_mesh_runs_as_the_box_given_by_its_corners_in_sph() {
 #[test]
 fn a_box_given_as_a_mesh_runs_as_the_box_given_by_its_corners_in_mixed() {
     assert_box_as_mesh_runs_as_the_box("mixed");
+}
+
+/// `scenes/bowl_drop.toml`'s pool is its box flood-filled from inside the bowl: every particle
+/// lies in the bowl's inner hemisphere (radius 0.225 m round the rim's centre `(0.28, 0.27,
+/// 0.28)`) below the block's top, and their volume is the spherical cap's within 5 %; without
+/// `fill_from` the box also fills the space under the bowl.
+#[test]
+fn a_block_flood_filled_from_inside_a_bowl_fills_the_bowl_and_nothing_under_it() {
+    let text = std::fs::read_to_string(common::repo("scenes/bowl_drop.toml")).unwrap();
+    let path = common::repo("scenes/bowl_drop.toml");
+    let world = |text: String| {
+        let scene = Scene::parse(&path, text).unwrap_or_else(|e| panic!("{e}"));
+        World::new(scene).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let filled = world(text.clone());
+    let (s, centre, inner, top) = (
+        0.01f32,
+        glam::Vec3::new(0.28, 0.27, 0.28),
+        0.225f32,
+        0.21f32,
+    );
+    let pool = filled
+        .sets()
+        .iter()
+        .position(|n| n == "pool")
+        .expect("a pool set");
+    let p = filled.particles();
+    let mut n = 0usize;
+    for i in (0..p.len()).filter(|&i| p.sets[i] & (1 << pool) != 0) {
+        let x = p.x[i];
+        assert!(
+            (x - centre).length() < inner && x.y < top,
+            "pool particle {} at {x} outside the bowl's inside",
+            p.id[i]
+        );
+        n += 1;
+    }
+    // The cap of the inner sphere from its bottom (0.045 m) up to the block's top.
+    let depth = (top - (centre.y - inner)) as f64;
+    let cap = std::f64::consts::PI * depth * depth * (3.0 * inner as f64 - depth) / 3.0;
+    let volume = n as f64 * (s as f64).powi(3);
+    eprintln!("pool: {n} particles, {volume:.5} m³ against the cap's {cap:.5} m³");
+    assert!(
+        (volume / cap - 1.0).abs() < 0.05,
+        "{volume} m³ against {cap} m³"
+    );
+    let unfilled = world(text.replacen("fill_from = ", "# fill_from = ", 1));
+    assert!(
+        unfilled.len() > filled.len() + 1000,
+        "without fill_from the box also fills under the bowl: {} against {}",
+        unfilled.len(),
+        filled.len()
+    );
+}
+
+/// `scenes/tilted_vessel.toml` at 1.5 cm (a wall two spacings thick): the surface the gauges
+/// read stays level within 1° from 0.1 to 0.4 s, while the start's acoustic ringing runs; the
+/// long tier holds it at 1 cm after 1 s of settling, with the pressure at depth
+/// (`crates/validation/tests/solids.rs`).
+#[test]
+fn water_at_rest_in_a_vessel_tilted_30_degrees_stays_level() {
+    let r = common::vessel::at_rest(0.015, 0.1, 0.3);
+    eprintln!("{r:?}");
+    assert!(r.samples >= 10, "{r:?}");
+    assert!(r.tilt.abs() < 1.0, "the surface tilts {:.2}°", r.tilt);
 }

@@ -1,7 +1,7 @@
 //! The first sloshing mode of a closed tank against linear theory (`common::sloshing`), in pure
-//! SPH at 10 and 20 particles per depth, and in mixed mode at the shallowest and the deepest
-//! interface depth and with the thin band beside pure SPH at 20 per depth. The long tier rings
-//! every interface depth at 20 per depth, and the coupling and the thin band at 40
+//! SPH at 10 and 20 particles per depth, and in mixed mode at the deepest interface depth and
+//! with the thin band beside pure SPH at 20 per depth. The long tier rings every interface
+//! depth at 20 per depth, and the coupling and the thin band at 40
 //! (`crates/validation/tests/standing_wave.rs`).
 
 mod common;
@@ -40,18 +40,18 @@ fn pure_sph_rings_at_the_linear_period_and_closer_at_finer_spacing() {
     );
 }
 
-/// At the shallowest (0.3 of the depth) and the deepest (0.7) interface the layout allows; the
-/// long tier rings all four.
+/// At the deepest interface the layout allows (0.7 of the depth, the MIXB band's foot at the
+/// floor); the long tier rings all four.
 #[test]
-fn mixed_rings_within_three_percent_of_linear_theory_at_the_shallowest_and_deepest_interface() {
-    assert_linear_theory_within_three_percent(mixed_fine_extremes());
+fn mixed_rings_within_three_percent_of_linear_theory_at_the_deepest_interface() {
+    assert_linear_theory_within_three_percent(mixed_fine_deepest());
 }
 
 #[test]
 fn the_coupling_keeps_the_pure_sph_period_at_20_per_depth() {
-    let worst = compare("20 per depth", pure_sph_fine(), mixed_fine_extremes());
+    let worst = compare("20 per depth", pure_sph_fine(), mixed_fine_deepest());
     eprintln!("largest period shift: {:.2} %", 100.0 * worst);
-    assert_coupling_keeps_the_period("20 per depth", pure_sph_fine(), mixed_fine_extremes());
+    assert_coupling_keeps_the_period("20 per depth", pure_sph_fine(), mixed_fine_deepest());
 }
 
 /// The thin band at 20 particles per depth (`h` = 0.015 m, cells of 0.02 m), its limit 0.05 m

@@ -119,3 +119,19 @@ fn the_lowest_speed_of_sound_allowed() {
 fn drop_in_mixed_mode_for_20000_steps() {
     hard::assert_the_long_drop_runs(20_000);
 }
+
+#[test]
+fn fast_jet_onto_a_sharp_edge() {
+    run_case("jet_onto_edge.toml", None, Span::Until(0.3), |_| {});
+}
+
+#[test]
+fn liquid_driven_through_a_narrow_gap_between_curved_solids() {
+    run_case("curved_gap.toml", None, Span::Until(0.8), |_| {});
+}
+
+#[test]
+fn dam_break_over_a_cylinder_in_mixed_mode_with_the_thin_band() {
+    let r = hard::mixed_collapse("mixed_dam_break_cylinder.toml", 1.5);
+    assert!(r.released > 0, "no column released");
+}

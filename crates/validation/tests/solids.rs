@@ -1,7 +1,8 @@
 //! A pool in a vessel tilted 30° (three rotated boxes) settles level: released from a block, it
-//! sloshes and decays over 5 s. Its pressure at depth is reported against `ρ·g·depth` under a
-//! surface read from the top particles (+3.3 % measured; the bar of 1 % is not met yet, so it is
-//! printed, not asserted).
+//! sloshes and decays over 5 s. Water at rest in the bundled vessel mesh tilted 30°
+//! (`scenes/tilted_vessel.toml`, 1 cm) stays level; its pressure at depth against `ρ·g·depth` is
+//! printed, not asserted: +2.4 to +3.4 % measured against a bar of 1 %, which the same vessel
+//! upright meets (see docs/validation.md, "Solids of any shape").
 
 mod common;
 
@@ -103,4 +104,20 @@ fn a_pool_in_a_vessel_tilted_30_degrees_settles_level_within_a_degree() {
         100.0 * error
     );
     assert!(m > 300, "{m} particles");
+}
+
+/// After 1 s, over 0.5 s: the surface level within 1° (the quick tier holds it at 1.5 cm).
+#[test]
+fn water_at_rest_in_the_vessel_mesh_tilted_30_degrees_stays_level() {
+    let r = common::vessel::at_rest(0.01, 1.0, 0.5);
+    eprintln!(
+        "{} particles, {} samples: tilt at most {:+.3}°, pressure at depth {:+.2} % against \
+         ρ·g·depth",
+        r.particles,
+        r.samples,
+        r.tilt,
+        100.0 * r.pressure_error
+    );
+    assert!(r.samples >= 100, "{r:?}");
+    assert!(r.tilt.abs() < 1.0, "the surface tilts {:.2}°", r.tilt);
 }

@@ -1,7 +1,7 @@
 //! The first sloshing mode of a closed tank (`common::sloshing`) at every interface depth: at 20
 //! particles per depth within 3 % of linear theory and within 1 % of pure SPH's period; at 40,
 //! within 1 % and closer than at 20; and the thin band riding the surface at 40 per depth. The
-//! quick tier runs the shallowest and the deepest interface at 20 per depth
+//! quick tier runs the deepest interface and the thin band at 20 per depth
 //! (`crates/solver/tests/standing_wave.rs`).
 
 mod common;

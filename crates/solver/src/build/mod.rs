@@ -218,7 +218,8 @@ impl World {
         };
         let effects = effects(spec, kernel, c0);
         let mass = rho0 * s * s * s;
-        let particles = seed::particles(&scene, &walls, &tait, effects.gravity.as_ref(), mass);
+        let particles = seed::particles(&scene, &walls, &tait, effects.gravity.as_ref(), mass)
+            .map_err(|e| BuildError(format!("{}: {e}", scene.path.display())))?;
         if particles.is_empty() {
             return Err(BuildError(format!(
                 "{}: the fluid blocks hold no particle",

@@ -3,6 +3,12 @@
 //! sets) and no two particles coincide. Lattice points inside solids are skipped. A block that
 //! stands in gravity starts at the hydrostatic density of its depth (eq. 6 inverted), so that it
 //! starts at rest rather than ringing.
+//!
+//! A block with `fill_from` keeps only the lattice points connected to that point (a flood fill
+//! over the six lattice neighbours, as DualSPHysics's `fillbox` fills from a seed). Two
+//! neighbours `a`, `b` are joined when `c(a) + c(b) > s`, `c` a lower bound of the distance to
+//! the nearest solid: any solid point on the segment `ab` would be within `|ac| + |cb| = s` of
+//! them, so a joined pair has no solid between them, however thin the wall.
 
 use std::collections::HashMap;
 
@@ -14,14 +20,15 @@ use crate::scene::Scene;
 use crate::sph::boundary::Walls;
 use crate::sph::Tait;
 
-/// The particles of every fluid block of `scene`, each of mass `mass`.
+/// The particles of every fluid block of `scene`, each of mass `mass`; an error names a block
+/// whose `fill_from` reaches none of its lattice points.
 pub fn particles(
     scene: &Scene,
     walls: &Walls,
     tait: &Tait,
     gravity: Option<&Gravity>,
     mass: f32,
-) -> Particles {
+) -> Result<Particles, String> {
     let spec = &scene.spec;
     let s = spec.particles.spacing;
     let origin = walls.container.min;
@@ -39,17 +46,39 @@ pub fn particles(
             .as_ivec3();
         let hydrostatic = block.hydrostatic.unwrap_or(block.box_.is_some()) && g > 0.0;
         let top = bounds.max.y;
+        let point = |idx: IVec3| origin + (idx.as_vec3() + Vec3::splat(0.5)) * s;
+        let liquid = |x: Vec3| {
+            let inside = match (&block.box_, &block.sphere) {
+                (Some(_), _) => bounds.contains(x),
+                (None, Some(sp)) => (x - Vec3::from(sp.center)).length() <= sp.radius,
+                _ => false,
+            };
+            inside && walls.is_fluid(x) && walls.container.contains_strict(x, 0.0)
+        };
+        let reached = match block.fill_from {
+            Some(from) => {
+                let lattice = Lattice { lo, hi };
+                let reached = lattice.flood(Vec3::from(from), walls, s, point, &liquid);
+                if !reached.iter().any(|&r| r) {
+                    return Err(format!(
+                        "block `{}`: fill_from {from:?} reaches no lattice point of the block",
+                        block.name
+                    ));
+                }
+                Some((lattice, reached))
+            }
+            None => None,
+        };
         for kz in lo.z..=hi.z {
             for ky in lo.y..=hi.y {
                 for kx in lo.x..=hi.x {
                     let idx = IVec3::new(kx, ky, kz);
-                    let x = origin + (idx.as_vec3() + Vec3::splat(0.5)) * s;
-                    let inside = match (&block.box_, &block.sphere) {
-                        (Some(_), _) => bounds.contains(x),
-                        (None, Some(sp)) => (x - Vec3::from(sp.center)).length() <= sp.radius,
-                        _ => false,
+                    let x = point(idx);
+                    let kept = match &reached {
+                        Some((lattice, reached)) => reached[lattice.index(idx)],
+                        None => liquid(x),
                     };
-                    if !inside || !walls.is_fluid(x) || !walls.container.contains_strict(x, 0.0) {
+                    if !kept {
                         continue;
                     }
                     if let Some(&i) = taken.get(&idx) {
@@ -70,5 +99,80 @@ pub fn particles(
             }
         }
     }
-    particles
+    Ok(particles)
+}
+
+/// The lattice points of a block, `lo..=hi` on each axis.
+struct Lattice {
+    lo: IVec3,
+    hi: IVec3,
+}
+
+impl Lattice {
+    fn dims(&self) -> IVec3 {
+        (self.hi - self.lo + IVec3::ONE).max(IVec3::ZERO)
+    }
+
+    fn index(&self, idx: IVec3) -> usize {
+        let (d, q) = (self.dims(), idx - self.lo);
+        (q.x + d.x * (q.y + d.y * q.z)) as usize
+    }
+
+    /// Which points `liquid` accepts and the flood from the one nearest `from` reaches, joined
+    /// as the module's doc says.
+    fn flood(
+        &self,
+        from: Vec3,
+        walls: &Walls,
+        s: f32,
+        point: impl Fn(IVec3) -> Vec3,
+        liquid: &impl Fn(Vec3) -> bool,
+    ) -> Vec<bool> {
+        let d = self.dims();
+        let n = (d.x as usize) * (d.y as usize) * (d.z as usize);
+        let clearance = |x: Vec3| {
+            (walls.solids.iter())
+                .map(|so| so.clearance(x))
+                .fold(f32::INFINITY, f32::min)
+        };
+        let mut reached = vec![false; n];
+        let mut clear = vec![f32::NAN; n];
+        let start = (from - walls.container.min) / s - Vec3::splat(0.5);
+        let start = start.round().as_ivec3().clamp(self.lo, self.hi);
+        if !liquid(point(start)) {
+            return reached;
+        }
+        let mut queue = std::collections::VecDeque::from([start]);
+        reached[self.index(start)] = true;
+        clear[self.index(start)] = clearance(point(start));
+        const STEPS: [IVec3; 6] = [
+            IVec3::X,
+            IVec3::NEG_X,
+            IVec3::Y,
+            IVec3::NEG_Y,
+            IVec3::Z,
+            IVec3::NEG_Z,
+        ];
+        while let Some(a) = queue.pop_front() {
+            let ca = clear[self.index(a)];
+            for step in STEPS {
+                let b = a + step;
+                if b.cmplt(self.lo).any() || b.cmpgt(self.hi).any() {
+                    continue;
+                }
+                let ib = self.index(b);
+                if reached[ib] || !liquid(point(b)) {
+                    continue;
+                }
+                if clear[ib].is_nan() {
+                    clear[ib] = clearance(point(b));
+                }
+                if ca + clear[ib] > s {
+                    reached[ib] = true;
+                    queue.push_back(b);
+                }
+            }
+        }
+        reached
+    }
 }

@@ -412,6 +412,12 @@ pub struct BlockSpec {
     /// on the floor). Default true for boxes, false for spheres.
     #[serde(default)]
     pub hydrostatic: Option<bool>,
+    /// A point `[x, y, z]`, m: fill only the block's lattice points reachable from it without
+    /// crossing a solid (a flood fill), so that a box round a bowl or a vessel fills its inside
+    /// and not its outside. At least a spacing outside every solid, inside the block. Default:
+    /// every lattice point of the block outside the solids.
+    #[serde(default)]
+    pub fill_from: Option<[f32; 3]>,
 }
 
 /// Time stepping.

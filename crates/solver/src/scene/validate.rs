@@ -440,10 +440,48 @@ fn check_blocks(
         if !finite3(b.velocity) {
             return Err(loc.error(&format!("{field}.velocity"), "must be finite"));
         }
+        if let Some(from) = b.fill_from {
+            check_fill_from(b, from, s, solids, &format!("{field}.fill_from"), loc)?;
+        }
         reach.top = reach.top.max(bounds.max.y);
         reach.speed2 = reach.speed2.max(Vec3::from(b.velocity).length_squared());
     }
     Ok(reach)
+}
+
+/// A block's `fill_from`: finite, inside the block, at least a spacing `s` outside every solid
+/// (so that the lattice point nearest it is liquid).
+fn check_fill_from(
+    b: &BlockSpec,
+    from: [f32; 3],
+    s: f32,
+    solids: &[Declared],
+    at: &str,
+    loc: &Locator,
+) -> Result<(), SceneError> {
+    if !finite3(from) {
+        return Err(loc.error(at, "must be finite"));
+    }
+    let p = Vec3::from(from);
+    let inside = match (&b.box_, &b.sphere) {
+        (Some(bx), _) => bx.aabb().contains(p),
+        (None, Some(sp)) => (p - Vec3::from(sp.center)).length() <= sp.radius,
+        (None, None) => false,
+    };
+    if !inside {
+        return Err(loc.error(at, format!("{from:?} is not inside block `{}`", b.name)));
+    }
+    if let Some(so) = solids.iter().find(|so| so.shape.signed_distance(p) < s) {
+        return Err(loc.error(
+            at,
+            format!(
+                "{from:?} lies inside solid `{}` or within a spacing ({s} m) of it; give a point \
+                 of the space the liquid fills",
+                so.name
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// `[time]`: Courant factor, step bound, end.

@@ -235,14 +235,31 @@ impl Shape {
         match self {
             Shape::Aabb(b) => *b,
             Shape::Posed { form, placement } => {
-                let l = form.local_bounds();
-                corners(&l).iter().fold(
-                    Aabb::new(Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-                    |b, &c| {
-                        let w = placement.to_world(c);
-                        Aabb::new(b.min.min(w), b.max.max(w))
-                    },
-                )
+                let hull = |points: &mut dyn Iterator<Item = Vec3>| {
+                    points.fold(
+                        Aabb::new(Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                        |b, p| {
+                            let w = placement.to_world(p);
+                            Aabb::new(b.min.min(w), b.max.max(w))
+                        },
+                    )
+                };
+                match form {
+                    Form::Cuboid { .. } => hull(&mut corners(&form.local_bounds()).into_iter()),
+                    Form::Sphere { center, radius } => {
+                        let c = placement.to_world(*center);
+                        Aabb::new(c - Vec3::splat(*radius), c + Vec3::splat(*radius))
+                    }
+                    // Each end's disc reaches `r·√(1 − a_i²)` along axis `i` (`a` the axis).
+                    Form::Cylinder { from, to, radius } => {
+                        let (a, b) = (placement.to_world(*from), placement.to_world(*to));
+                        let axis = (b - a).normalize();
+                        let reach =
+                            *radius * (Vec3::ONE - axis * axis).max(Vec3::ZERO).map(f32::sqrt);
+                        Aabb::new(a.min(b) - reach, a.max(b) + reach)
+                    }
+                    Form::Mesh { mesh, .. } => hull(&mut mesh.vertices.iter().copied()),
+                }
             }
         }
     }
@@ -352,6 +369,16 @@ impl Solid {
         }
     }
 
+    /// A lower bound of the distance from `p` to the solid, metres (negative inside): the
+    /// distance itself where the field is kept, the distance to the solid's bounding box
+    /// beyond it (never more than the true distance).
+    pub fn clearance(&self, p: Vec3) -> f32 {
+        match &self.reading {
+            Reading::Field(f) if f.covers(p) => f.distance(p),
+            _ => box_distance(p - self.bounds.center(), 0.5 * self.bounds.size()),
+        }
+    }
+
     /// True when `p` is strictly inside.
     #[inline]
     pub fn contains(&self, p: Vec3) -> bool {
@@ -423,8 +450,13 @@ impl Solid {
     }
 
     /// Boundary particle positions: the lattice points in the solid's outer shell, at most
-    /// `reach` deep, for which `keep` holds. The lattice is the fluid's (`origin + (k + ½)·s`)
-    /// turned with a posed solid about `origin`.
+    /// `reach` deep, for which `keep` holds. An axis-aligned box takes the fluid's lattice
+    /// (`origin + (k + ½)·s`), a posed solid a lattice of its own, `(k + ½)·s` from the low
+    /// corner of its local bounds in its own frame, placed with it: a face on that lattice's
+    /// planes (a vessel whose walls are whole spacings thick) has its first layer `s/2` inside,
+    /// as a box's walls do, whatever the turn. (Turned about the container's corner instead,
+    /// the layers fall anywhere between 0 and `s` inside, and a wall whose first layer lies
+    /// deep pulls the liquid into it.)
     pub fn shell(
         &self,
         origin: Vec3,
@@ -432,28 +464,31 @@ impl Solid {
         reach: f32,
         keep: impl Fn(Vec3) -> bool,
     ) -> Vec<Vec3> {
-        let turn = match &self.shape {
-            Shape::Aabb(_) => Quat::IDENTITY,
-            Shape::Posed { placement, .. } => placement.rotation,
+        let (anchor, size, place): (Vec3, Vec3, Box<dyn Fn(Vec3) -> Vec3 + '_>) = match &self.shape
+        {
+            Shape::Aabb(b) => {
+                let k0 = ((b.min - origin) / spacing - Vec3::splat(0.5)).floor();
+                let k1 = ((b.max - origin) / spacing - Vec3::splat(0.5)).ceil();
+                // The identity adds exactly: an unturned box's points are the fluid lattice's.
+                (k0, k1 - k0, Box::new(move |q: Vec3| origin + q))
+            }
+            Shape::Posed { form, placement } => {
+                let local = form.local_bounds();
+                let size = (local.size() / spacing).ceil();
+                (
+                    Vec3::ZERO,
+                    size,
+                    Box::new(move |q: Vec3| placement.to_world(local.min + q)),
+                )
+            }
         };
-        let back = turn.inverse();
-        let (lo, hi) = corners(&self.bounds).iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), &c| {
-                let q = back * (c - origin);
-                (lo.min(q), hi.max(q))
-            },
-        );
-        let k0 = (lo / spacing - Vec3::splat(0.5)).floor().as_ivec3();
-        let k1 = (hi / spacing - Vec3::splat(0.5)).ceil().as_ivec3();
+        let n = size.as_ivec3();
         let mut pts = Vec::new();
-        for kz in k0.z..=k1.z {
-            for ky in k0.y..=k1.y {
-                for kx in k0.x..=k1.x {
-                    let q = (Vec3::new(kx as f32, ky as f32, kz as f32) + 0.5) * spacing;
-                    // The identity turns `q` exactly: an unturned solid's points are the
-                    // fluid lattice's.
-                    let p = origin + turn * q;
+        for kz in 0..=n.z {
+            for ky in 0..=n.y {
+                for kx in 0..=n.x {
+                    let k = anchor + Vec3::new(kx as f32, ky as f32, kz as f32);
+                    let p = place((k + 0.5) * spacing);
                     if self.contains(p) && self.distance(p) >= -reach && keep(p) {
                         pts.push(p);
                     }

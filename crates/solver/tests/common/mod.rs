@@ -12,6 +12,7 @@ pub mod hard;
 pub mod mixed_runs;
 pub mod scene;
 pub mod sloshing;
+pub mod vessel;
 
 /// Path of a file under the repository (the folder holding `scenes/`, above the crate whose
 /// tests these are: this file serves the solver's tests and the application's).

@@ -91,8 +91,10 @@ pub fn pure_sph_fine() -> &'static Ringing {
 /// MIXB band's foot at the floor), as fractions of the still depth.
 pub const INTERFACES: [f64; 4] = [0.3, 0.4, 0.55, 0.7];
 
-/// The shallowest and the deepest of [`INTERFACES`]: the quick tier's.
-pub const EXTREMES: [f64; 2] = [INTERFACES[0], INTERFACES[3]];
+/// The deepest of [`INTERFACES`], the quick tier's fixed limit: the farthest from pure SPH
+/// (the largest period shift of the four) and, with most of the tank on the grid, the most
+/// coupling. The thin band (0.05 m under the surface) stands for the shallow side there.
+pub const DEEPEST: [f64; 1] = [INTERFACES[3]];
 
 /// The mixed tank at `spacing` with the limit at each of `fractions` of the depth.
 pub fn mixed_runs(spacing: f64, fractions: &[f64]) -> Vec<(f64, Ringing)> {
@@ -109,11 +111,11 @@ pub fn mixed_fine() -> &'static [(f64, Ringing)] {
     RUNS.get_or_init(|| mixed_runs(0.01, &INTERFACES))
 }
 
-/// The mixed tank at 20 particles per depth at the [`EXTREMES`] (the quick tier's tests read
-/// it).
-pub fn mixed_fine_extremes() -> &'static [(f64, Ringing)] {
+/// The mixed tank at 20 particles per depth at the [`DEEPEST`] limit (the quick tier's tests
+/// read it).
+pub fn mixed_fine_deepest() -> &'static [(f64, Ringing)] {
     static RUNS: OnceLock<Vec<(f64, Ringing)>> = OnceLock::new();
-    RUNS.get_or_init(|| mixed_runs(0.01, &EXTREMES))
+    RUNS.get_or_init(|| mixed_runs(0.01, &DEEPEST))
 }
 
 /// Each of `runs` rings within 3 % of linear theory.
