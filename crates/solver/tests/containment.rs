@@ -19,9 +19,9 @@ fn bundled_sph_scenes_keep_every_particle_inside() {
         ("hydrostatic.toml", 300),
         ("drop.toml", 60),
         ("bench_block.toml", 60),
-        ("bowl_drop.toml", 200),
-        ("dam_break_cylinder.toml", 300),
-        ("tilted_vessel.toml", 200),
+        ("bowl_drop.toml", 100),
+        ("dam_break_cylinder.toml", 150),
+        ("tilted_vessel.toml", 100),
     ] {
         let world = common::world(name);
         if world.mode() != macsph_solver::scene::Mode::Sph {

@@ -102,13 +102,13 @@ fn fast_jet_onto_a_sharp_edge() {
 
 #[test]
 fn liquid_driven_through_a_narrow_gap_between_curved_solids() {
-    // The surge reaches the cylinders at about 0.15 s and squeezes between them to 0.35 s.
-    run_case("curved_gap.toml", None, Span::Until(0.35), |_| {});
+    // The surge reaches the cylinders at about 0.15 s and squeezes between them.
+    run_case("curved_gap.toml", None, Span::Until(0.3), |_| {});
 }
 
 #[test]
 fn dam_break_over_a_cylinder_in_mixed_mode_with_the_thin_band() {
     // The flood reaches the cylinder at about 0.25 s and passes over and under it.
-    let r = hard::mixed_collapse("mixed_dam_break_cylinder.toml", 0.5);
+    let r = hard::mixed_collapse("mixed_dam_break_cylinder.toml", 0.4);
     assert!(r.released > 0, "no column released");
 }

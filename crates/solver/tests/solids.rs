@@ -157,3 +157,75 @@ fn water_at_rest_in_a_vessel_tilted_30_degrees_stays_level() {
     assert!(r.samples >= 10, "{r:?}");
     assert!(r.tilt.abs() < 1.0, "the surface tilts {:.2}°", r.tilt);
 }
+
+/// A block of liquid released on a frictionless plane inclined at 30° (a box 0.8 × 0.05 m
+/// turned −30° about z, in a quasi-2D tank): its centre of mass accelerates along the plane at
+/// `g·sin θ` within 3 % over its first 0.2 s (a quadratic fitted to its position along the
+/// plane, sampled every 5 ms), whatever its spreading: no wall force has a part along a
+/// frictionless plane. Open: it slides 5.4 % slow (4.638 m/s² against 4.905), 11.6 % with
+/// `wall_pressure = "hydrostatic"`: a wall particle takes the fluid particle's pressure
+/// extrapolated along `g`, whose part along the plane a freely sliding liquid does not have, so
+/// the walls push it uphill; the gradient mirror's departure takes back half of that.
+#[test]
+#[ignore = "open: the walls' pressure mirror holds a sliding liquid back (-5.4 %); docs/validation.md, Solids of any shape"]
+fn a_block_on_a_frictionless_incline_slides_at_g_sin_theta() {
+    let theta = 30f64.to_radians();
+    let mut t = tank([1.0, 0.7, 0.04], 0.01)
+        .sound(30.0)
+        .block("water", [0.24, 0.36, 0.0], [0.36, 0.52, 0.04])
+        .gravity()
+        .viscosity(0.02)
+        .text();
+    t.push_str(
+        "\n[[solid]]\nname = \"incline\"\nmin = [0.1, 0.25, 0.0]\nmax = [0.9, 0.3, 0.04]\nrotate = [0.0, 0.0, -30.0]\n",
+    );
+    let mut world = World::new(scene(&t)).unwrap_or_else(|e| panic!("{e}"));
+    let along = glam::DVec3::new(theta.cos(), -theta.sin(), 0.0);
+    let position = |w: &World| {
+        let p = w.particles();
+        let (mut sum, mut mass) = (0.0, 0.0);
+        for i in 0..p.len() {
+            sum += p.mass[i] as f64 * p.x[i].as_dvec3().dot(along);
+            mass += p.mass[i] as f64;
+        }
+        sum / mass
+    };
+    let s0 = position(&world);
+    let mut samples = vec![(0.0f64, 0.0f64)];
+    let mut next = 0.005;
+    while world.time() < 0.2 {
+        world.step().unwrap_or_else(|e| panic!("{e}"));
+        if world.time() >= next {
+            samples.push((world.time(), position(&world) - s0));
+            next += 0.005;
+        }
+    }
+    common::assert_contained(&world, "incline");
+    // Least squares of s = c0 + c1·t + c2·t²: the normal equations, solved by Cramer's rule.
+    let m = |k: i32| samples.iter().map(|(t, _)| t.powi(k)).sum::<f64>();
+    let r = |k: i32| samples.iter().map(|(t, s)| s * t.powi(k)).sum::<f64>();
+    let a = [[m(0), m(1), m(2)], [m(1), m(2), m(3)], [m(2), m(3), m(4)]];
+    let det = |a: [[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let mut a2 = a;
+    for (row, rhs) in a2.iter_mut().zip([r(0), r(1), r(2)]) {
+        row[2] = rhs;
+    }
+    let accel = 2.0 * det(a2) / det(a);
+    let expected = 9.81 * theta.sin();
+    eprintln!(
+        "{} particles, {} samples: {accel:.4} m/s² along the plane against g·sin θ = \
+         {expected:.4} ({:+.2} %); {:.4} m in 0.2 s",
+        world.len(),
+        samples.len(),
+        100.0 * (accel / expected - 1.0),
+        samples.last().unwrap().1
+    );
+    assert!(
+        (accel / expected - 1.0).abs() < 0.03,
+        "{accel:.4} m/s² against {expected:.4}"
+    );
+}

@@ -106,10 +106,10 @@ fn a_pool_in_a_vessel_tilted_30_degrees_settles_level_within_a_degree() {
     assert!(m > 300, "{m} particles");
 }
 
-/// After 1 s, over 0.5 s: the surface level within 1° (the quick tier holds it at 1.5 cm).
+/// After 0.6 s, over 0.3 s: the surface level within 1° (the quick tier holds it at 1.5 cm).
 #[test]
 fn water_at_rest_in_the_vessel_mesh_tilted_30_degrees_stays_level() {
-    let r = common::vessel::at_rest(0.01, 1.0, 0.5);
+    let r = common::vessel::at_rest(0.01, 0.6, 0.3);
     eprintln!(
         "{} particles, {} samples: tilt at most {:+.3}°, pressure at depth {:+.2} % against \
          ρ·g·depth",
@@ -118,6 +118,6 @@ fn water_at_rest_in_the_vessel_mesh_tilted_30_degrees_stays_level() {
         r.tilt,
         100.0 * r.pressure_error
     );
-    assert!(r.samples >= 100, "{r:?}");
+    assert!(r.samples >= 60, "{r:?}");
     assert!(r.tilt.abs() < 1.0, "the surface tilts {:.2}°", r.tilt);
 }

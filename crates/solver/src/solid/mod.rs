@@ -128,6 +128,20 @@ impl Form {
         }
     }
 
+    /// [`Form::signed_distance`] where it is at most `max` in magnitude, else `None`: for a mesh
+    /// the BVH prunes every branch further than `max`, so a point deep inside or far outside
+    /// costs little (the plain query from a ball's centre visits every triangle).
+    pub fn signed_distance_within(&self, p: Vec3, max: f32) -> Option<f32> {
+        match self {
+            Form::Mesh { query, .. } => {
+                let pr = query.project_local_point_with_max_dist(pv(p), false, max)?;
+                let d = (pv(p) - pr.point).length();
+                (d <= max).then_some(if pr.is_inside { -d } else { d })
+            }
+            _ => Some(self.signed_distance(p)).filter(|d| d.abs() <= max),
+        }
+    }
+
     /// The smallest box holding the shape, local coordinates.
     pub fn local_bounds(&self) -> Aabb {
         match self {
@@ -270,6 +284,16 @@ impl Shape {
         match self {
             Shape::Aabb(b) => box_distance(p - b.center(), 0.5 * b.size()),
             Shape::Posed { form, placement } => form.signed_distance(placement.to_local(p)),
+        }
+    }
+
+    /// [`Shape::signed_distance`] where it is at most `max` in magnitude, else `None`.
+    pub fn signed_distance_within(&self, p: Vec3, max: f32) -> Option<f32> {
+        match self {
+            Shape::Aabb(_) => Some(self.signed_distance(p)).filter(|d| d.abs() <= max),
+            Shape::Posed { form, placement } => {
+                form.signed_distance_within(placement.to_local(p), max)
+            }
         }
     }
 

@@ -42,11 +42,17 @@ impl Sdf {
         d.x as f64 * d.y as f64 * d.z as f64
     }
 
-    /// Sample `shape`'s exact signed distance over `bounds` grown by `pad`, every `cell` metres.
+    /// Sample `shape`'s signed distance over `bounds` grown by `pad`, every `cell` metres: exact
+    /// where it is within `pad` of the surface (the band every reader of the field uses: the
+    /// guard, the boundary shell, the seeding's clearance), `±pad` beyond, its sign carried in
+    /// from the band (a flood over the nodes' six neighbours: two neighbours a cell apart with a
+    /// surface between them are both within a cell of it, so a node beyond `pad ≥ cell` shares
+    /// its neighbour's side). Beyond the band the field is a lower bound of the distance.
     pub fn build(shape: &Shape, bounds: Aabb, cell: f32, pad: f32) -> Sdf {
         let (origin, dims) = Self::grid(bounds, cell, pad);
+        let band = pad.max(cell);
         let (nx, ny) = (dims.x as usize, dims.y as usize);
-        let mut values = vec![0.0f32; nx * ny * dims.z as usize];
+        let mut values = vec![f32::NAN; nx * ny * dims.z as usize];
         values
             .par_chunks_mut(nx)
             .enumerate()
@@ -54,9 +60,42 @@ impl Sdf {
                 let (j, k) = (row % ny, row / ny);
                 for (i, v) in out.iter_mut().enumerate() {
                     let p = origin + Vec3::new(i as f32, j as f32, k as f32) * cell;
-                    *v = shape.signed_distance(p);
+                    *v = shape.signed_distance_within(p, band).unwrap_or(f32::NAN);
                 }
             });
+        let index = |i: i32, j: i32, k: i32| (i + dims.x * (j + dims.y * k)) as usize;
+        let mut queue: std::collections::VecDeque<IVec3> = (0..values.len())
+            .filter(|&n| !values[n].is_nan())
+            .map(|n| {
+                let n = n as i32;
+                IVec3::new(n % dims.x, (n / dims.x) % dims.y, n / (dims.x * dims.y))
+            })
+            .collect();
+        while let Some(a) = queue.pop_front() {
+            let side = values[index(a.x, a.y, a.z)].signum();
+            for step in [
+                IVec3::X,
+                IVec3::NEG_X,
+                IVec3::Y,
+                IVec3::NEG_Y,
+                IVec3::Z,
+                IVec3::NEG_Z,
+            ] {
+                let b = a + step;
+                if b.cmplt(IVec3::ZERO).any() || b.cmpge(dims).any() {
+                    continue;
+                }
+                let n = index(b.x, b.y, b.z);
+                if values[n].is_nan() {
+                    values[n] = side * band;
+                    queue.push_back(b);
+                }
+            }
+        }
+        // A grid with no node near the surface (none: the grid holds the shape) reads outside.
+        for v in values.iter_mut().filter(|v| v.is_nan()) {
+            *v = band;
+        }
         Sdf {
             origin,
             cell,
@@ -128,7 +167,49 @@ mod tests {
     use super::super::{Form, Placement};
     use super::*;
     use glam::Quat;
+    use std::sync::Arc;
 
+    /// At every node of a turned cube mesh's field: the exact distance within the band, beyond
+    /// it `±pad` on the exact side (a lower bound).
+    #[test]
+    fn a_mesh_field_is_exact_in_its_band_and_a_lower_bound_of_the_right_sign_beyond() {
+        let cube = Arc::new(super::super::box_surface(&Aabb::new(
+            Vec3::ZERO,
+            Vec3::splat(0.2),
+        )));
+        let shape = Shape::Posed {
+            form: Form::mesh(cube).unwrap(),
+            placement: Placement {
+                pivot: Vec3::ZERO,
+                translate: Vec3::splat(0.3),
+                rotation: Quat::from_euler(glam::EulerRot::XYZ, 0.3, 0.5, 0.7),
+            },
+        };
+        let (cell, pad) = (0.01, 0.025);
+        let f = Sdf::build(&shape, shape.bounds(), cell, pad);
+        let (mut inside, mut band) = (0, 0);
+        for k in 0..f.dims.z {
+            for j in 0..f.dims.y {
+                for i in 0..f.dims.x {
+                    let p = f.origin + Vec3::new(i as f32, j as f32, k as f32) * cell;
+                    let (exact, read) = (shape.signed_distance(p), f.at(i, j, k));
+                    if exact.abs() <= pad {
+                        assert!((read - exact).abs() < 1e-6, "{p}: {read} against {exact}");
+                        band += 1;
+                    } else {
+                        assert_eq!(read, pad * exact.signum(), "{p}: {read} against {exact}");
+                    }
+                    inside += (exact < -pad) as usize;
+                }
+            }
+        }
+        assert!(
+            inside > 100 && band > 1000,
+            "{inside} deep nodes, {band} in the band"
+        );
+    }
+
+    /// Exact within the band (`pad` = 0.03 m), a lower bound of the same sign beyond it.
     #[test]
     fn a_tilted_box_reads_its_exact_distance_on_its_faces_and_points_out() {
         let shape = Shape::Posed {
@@ -144,7 +225,7 @@ mod tests {
         };
         let f = Sdf::build(&shape, shape.bounds(), 0.005, 0.03);
         let up = Quat::from_rotation_z(0.5) * Vec3::Y;
-        for off in [-0.04f32, -0.01, 0.0, 0.01, 0.02] {
+        for off in [-0.02f32, -0.01, 0.0, 0.01, 0.02] {
             let p =
                 Vec3::splat(0.5) + up * (0.05 + off) + Quat::from_rotation_z(0.5) * Vec3::X * 0.03;
             let (d, g) = f.distance_and_gradient(p);
@@ -152,5 +233,8 @@ mod tests {
             assert!((g.normalize() - up).length() < 1e-3, "{g}");
         }
         assert!(f.distance(Vec3::splat(5.0)) > 1.0);
+        let deep = Vec3::splat(0.5) + up * 0.01;
+        let d = f.distance(deep);
+        assert!((-0.04..=-0.03 + 1e-6).contains(&d), "0.04 m deep: {d}");
     }
 }
