@@ -6,6 +6,10 @@
 //! from the field). Beside it the same ball given as `sphere = { … }`, the analytic shape, built
 //! the same way: what the triangles add. Rounds alternate the two; medians.
 //!
+//! Then the step: a quasi-2D pool round a box obstacle given by its corners and the same box as
+//! the mesh `scenes/meshes/cube.obj` (the same fluid and wall particles), stepped in alternating
+//! rounds: milliseconds a step and per thousand wall particles, each side's median.
+//!
 //! `cargo bench --bench mesh_solid [-- ROUNDS]` (default 5 rounds).
 
 mod shared;
@@ -123,4 +127,56 @@ fn main() {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
+    step_cost(rounds);
+}
+
+/// The pool of `tests/solids.rs` round the box `solid` (its `[[solid]]` lines).
+fn pool_round_a_box(solid: &str) -> String {
+    format!(
+        "[container]\nmin = [0.0, 0.0, 0.0]\nmax = [0.4, 0.4, 0.05]\n\n[particles]\nspacing = 0.01\n\n\
+         [fluid]\nspeed_of_sound = 30.0\n\n[effects]\ngravity = {{}}\n\
+         viscosity = {{ model = \"artificial\", alpha = 0.05 }}\n\n[[block]]\nname = \"water\"\n\
+         box = {{ min = [0.0, 0.0, 0.0], max = [0.4, 0.3, 0.05] }}\n\n[[solid]]\n{solid}\n"
+    )
+}
+
+fn step_cost(rounds: usize) {
+    const STEPS: usize = 30;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench_mesh_step.toml");
+    let world = |solid: &str| {
+        let scene = Scene::parse(&path, pool_round_a_box(solid)).unwrap_or_else(|e| panic!("{e}"));
+        World::new(scene).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let mut sides = [
+        ("box by corners", world("min = [0.15, 0.0, 0.0]\nmax = [0.25, 0.12, 0.05]")),
+        (
+            "box as a mesh",
+            world("mesh = \"meshes/cube.obj\"\nscale = [0.1, 0.12, 0.05]\ntranslate = [0.15, 0.0, 0.0]"),
+        ),
+    ];
+    let mut ms = [Vec::new(), Vec::new()];
+    for (_, w) in sides.iter_mut() {
+        for _ in 0..STEPS {
+            w.step().unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+    for _ in 0..rounds {
+        for (k, (_, w)) in sides.iter_mut().enumerate() {
+            let t0 = Instant::now();
+            for _ in 0..STEPS {
+                w.step().unwrap_or_else(|e| panic!("{e}"));
+            }
+            ms[k].push(t0.elapsed().as_secs_f64() * 1e3 / STEPS as f64);
+        }
+    }
+    println!("\nthe step round a box obstacle, {rounds} alternating rounds of {STEPS} steps, medians:");
+    println!("| obstacle | fluid particles | wall particles | ms a step | ms a step per 1 000 wall particles |");
+    println!("|---|---|---|---|---|");
+    for (k, (name, w)) in sides.iter().enumerate() {
+        let m = median(&ms[k]);
+        let walls = w.boundary().packed.len();
+        println!("| {name} | {} | {walls} | {m:.3} | {:.4} |", w.len(), m * 1e3 / walls as f64);
+    }
+    let ratios: Vec<f64> = ms[1].iter().zip(&ms[0]).map(|(b, a)| b / a).collect();
+    println!("mesh against corners, per round: median {:.3}", median(&ratios));
 }
