@@ -169,14 +169,23 @@ fn step_cost(rounds: usize) {
             ms[k].push(t0.elapsed().as_secs_f64() * 1e3 / STEPS as f64);
         }
     }
-    println!("\nthe step round a box obstacle, {rounds} alternating rounds of {STEPS} steps, medians:");
+    println!(
+        "\nthe step round a box obstacle, {rounds} alternating rounds of {STEPS} steps, medians:"
+    );
     println!("| obstacle | fluid particles | wall particles | ms a step | ms a step per 1 000 wall particles |");
     println!("|---|---|---|---|---|");
     for (k, (name, w)) in sides.iter().enumerate() {
         let m = median(&ms[k]);
         let walls = w.boundary().packed.len();
-        println!("| {name} | {} | {walls} | {m:.3} | {:.4} |", w.len(), m * 1e3 / walls as f64);
+        println!(
+            "| {name} | {} | {walls} | {m:.3} | {:.4} |",
+            w.len(),
+            m * 1e3 / walls as f64
+        );
     }
     let ratios: Vec<f64> = ms[1].iter().zip(&ms[0]).map(|(b, a)| b / a).collect();
-    println!("mesh against corners, per round: median {:.3}", median(&ratios));
+    println!(
+        "mesh against corners, per round: median {:.3}",
+        median(&ratios)
+    );
 }

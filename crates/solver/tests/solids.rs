@@ -229,3 +229,40 @@ fn a_block_on_a_frictionless_incline_slides_at_g_sin_theta() {
         "{accel:.4} m/s² against {expected:.4}"
     );
 }
+
+/// `scenes/bowl_drop.toml` in mixed mode: the grid holds the bowl's deep middle, and no active
+/// node (a cell the coupling prescribes) has its centre inside the bowl, at the start and after
+/// 50 steps.
+#[test]
+fn no_node_of_the_mixed_bowl_lies_inside_the_bowl() {
+    let scene = common::scene("bowl_drop.toml");
+    let mut scene = scene;
+    scene.spec.mode = macsph_solver::scene::Mode::Mixed;
+    scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
+    let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
+    let counts = world.class_counts();
+    assert!(
+        counts[3] > 1000,
+        "the grid holds the bowl's middle: {counts:?}"
+    );
+    for step in [0, 50] {
+        while world.step_count() < step {
+            world.step().unwrap_or_else(|e| panic!("{e}"));
+        }
+        let nodes = &world.coupling().expect("mixed").nodes;
+        let bowl = &world.walls().solids[0];
+        let active: Vec<_> = (nodes.nodes.iter().zip(&nodes.active))
+            .filter(|(_, &a)| a)
+            .map(|(n, _)| n)
+            .collect();
+        assert!(active.len() > 20, "{} active nodes", active.len());
+        for n in active {
+            assert!(
+                !bowl.contains(n.x),
+                "step {step}: node {:?} at {} inside the bowl",
+                n.cell,
+                n.x
+            );
+        }
+    }
+}

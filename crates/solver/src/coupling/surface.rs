@@ -6,7 +6,8 @@
 //! to the container's top), counted from the floor, up to the first run of cells spanning `2h`
 //! that each hold fewer than a quarter of a full cell's particles, and the first of those cells'
 //! own particles (the top layer of a surface inside it). Above that, a gap: a drop before its
-//! impact, spray, a raised cube, all SPH. Obstacles' cells count as full. A gap thinner than the
+//! impact, spray, a raised cube, all SPH. Obstacles' cells count as full, and where one stands
+//! over the gap (a vessel over dry ground) the pool is read again from its top. A gap thinner than the
 //! kernel's support is no gap to SPH; and where a cell holds two particles or so (cells of 1.25
 //! spacings), a single cell that happens to hold none in the middle of a pool read as its surface
 //! and, once the band released columns on the reading, released a coarse drop's pool at 0.2 m
@@ -115,8 +116,10 @@ impl SurfaceHeights {
             // The sparse cells met since the last full one (past the first), their highest
             // particle and fastest squared speed: part of the pool if a full cell follows.
             let (mut run, mut run_top, mut run_fast) = (0usize, f32::MIN, 0.0f32);
-            for j in 0..rows {
+            let mut j = 0;
+            while j < rows {
                 let q = base + j;
+                j += 1;
                 if self.solid[q] {
                     continue;
                 }
@@ -136,7 +139,15 @@ impl SurfaceHeights {
                 }
                 run += 1;
                 if run >= self.gap {
-                    break;
+                    // The pool ends; a solid standing higher (a vessel over dry ground) holds
+                    // a pool of its own: read on from it, else stop.
+                    match (j..rows).find(|&r| self.solid[base + r]) {
+                        Some(r) => {
+                            (run, run_top, run_fast) = (0, f32::MIN, 0.0);
+                            j = r;
+                        }
+                        None => break,
+                    }
                 }
             }
             self.speeds[c] = fast.sqrt();
