@@ -1,6 +1,6 @@
 //! What a fine mesh costs before the first step: a closed sphere of about 100 000 triangles
 //! (generated, radius 0.15 m) standing in a pool at 1 cm, read from its OBJ file and checked
-//! (`Scene::load`: `tobj`, welding, the closed-and-oriented check, parry3d's BVH), then built into
+//! (`Scene::parse`: `tobj`, welding, the closed-and-oriented check, parry3d's BVH), then built into
 //! a run (`World::new`: the signed distance field on cells of half the spacing, the boundary
 //! particles on the sphere's shell, seeding round it, and in `mixed` the MAC cells classified
 //! from the field). Beside it the same ball given as `sphere = { … }`, the analytic shape, built

@@ -1,6 +1,6 @@
 //! Wave gauges: the free-surface height above a horizontal position `(x, z)`, as the
-//! highest level up to which the liquid is continuous from the floor (a DualSPHysics-style
-//! gauge). The liquid fraction of the kernel's open part,
+//! highest level up to which the liquid is continuous from the floor or from a solid it rests on
+//! (a DualSPHysics-style gauge). The liquid fraction of the kernel's open part,
 //! `φ(y) = Σ_j (m_j/ρ0) W_j / (1 − Σ_b (ψ_b/ρ0) W_b)` over fluid particles `j` and wall
 //! particles `b` around the point `g(y)`, is sampled upwards from the floor in steps of `s/4`;
 //! the height is where φ first falls below ½, interpolated between samples; where a solid
@@ -38,10 +38,15 @@ pub struct Gauge {
     pub z: f32,
     /// Wall particles within `2h` of the gauge's vertical line: `(x, y, z, ψ)`.
     walls: Vec<Vec4>,
+    /// The first sample over each solid the line passes through (above the floor's `2h`),
+    /// bottom up, metres: where a run of liquid resting on a solid can start.
+    solid_tops: Vec<f32>,
 }
 
 impl Gauge {
-    pub fn new(spec: &GaugeSpec, boundary: &Boundary, kernel: &Kernel) -> Self {
+    /// The gauge `spec` over the walls of `boundary`, sampled as `frame` says.
+    pub fn new(spec: &GaugeSpec, boundary: &Boundary, frame: &GaugeFrame) -> Self {
+        let kernel = frame.kernel;
         let near = |p: &Vec4| (p.x - spec.x).powi(2) + (p.z - spec.z).powi(2) < kernel.support2;
         let walls = boundary
             .packed
@@ -49,12 +54,27 @@ impl Gauge {
             .filter(|p| near(p))
             .copied()
             .collect();
-        Self {
+        let mut gauge = Self {
             name: spec.name.clone(),
             x: spec.x,
             z: spec.z,
             walls,
+            solid_tops: Vec::new(),
+        };
+        // The walls are static: where the line leaves a solid, found once, on the samples of
+        // [`Gauge::height`].
+        let (c, dy) = (frame.container, 0.25 * frame.spacing);
+        let (mut y, mut inside) = (c.min.y, false);
+        while y <= c.max.y {
+            let solid =
+                y > c.min.y + kernel.support && gauge.inside_solid(y, kernel, 1.0 / frame.rho0);
+            if inside && !solid {
+                gauge.solid_tops.push(y);
+            }
+            inside = solid;
+            y += dy;
         }
+        gauge
     }
 
     /// Surface height, metres (the floor's height when there is no liquid at the gauge).
@@ -125,21 +145,10 @@ impl Gauge {
                     y += dy;
                 }
             }
-            // The first sample over the next solid above, if a wall particle stands above.
-            if !self.walls.iter().any(|w| w.y > y && w.y <= c.max.y) {
-                return surface;
-            }
-            let mut inside = false;
-            loop {
-                y += dy;
-                if y > c.max.y {
-                    return surface;
-                }
-                let solid = self.inside_solid(y, k, inv_rho0);
-                if inside && !solid {
-                    break;
-                }
-                inside |= solid;
+            // On from the first sample over the next solid above, if one is.
+            match self.solid_tops.iter().find(|&&t| t > y) {
+                Some(&top) => y = top,
+                None => return surface,
             }
         }
         surface

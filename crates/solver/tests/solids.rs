@@ -155,6 +155,10 @@ fn water_at_rest_in_a_vessel_tilted_30_degrees_stays_level() {
     let r = common::vessel::at_rest(0.015, 0.1, 0.3);
     eprintln!("{r:?}");
     assert!(r.samples >= 10, "{r:?}");
+    assert!(
+        r.surface.0 > 0.21 && r.surface.1 < 0.23,
+        "the gauges read the level, 0.22 m: {r:?}"
+    );
     assert!(r.tilt.abs() < 1.0, "the surface tilts {:.2}°", r.tilt);
 }
 

@@ -1,8 +1,8 @@
 //! A pool in a vessel tilted 30° (three rotated boxes) settles level: released from a block, it
 //! sloshes and decays over 5 s. Water at rest in the bundled vessel mesh tilted 30°
 //! (`scenes/tilted_vessel.toml`, 1 cm) stays level; its pressure at depth against `ρ·g·depth` is
-//! printed, not asserted: +2.4 to +3.4 % measured against a bar of 1 %, which the same vessel
-//! upright meets (see docs/validation.md, "Solids of any shape").
+//! printed, not asserted: +1.7 to +3.5 % measured at 1 cm against a bar of 1 %, which the same
+//! vessel upright meets (see docs/validation.md, "Solids of any shape").
 
 mod common;
 
@@ -44,8 +44,7 @@ fn tilted_vessel() -> String {
     )
 }
 
-/// Seconds the tilted vessel's pool settles: released from a block, it sloshes and decays
-/// (the surface tilted 5.6° at 1.5 s, 1.2° at 3 s).
+/// Seconds the tilted vessel's pool settles: released from a block, it sloshes and decays.
 const SETTLE: f64 = 5.0;
 
 #[test]
@@ -106,10 +105,10 @@ fn a_pool_in_a_vessel_tilted_30_degrees_settles_level_within_a_degree() {
     assert!(m > 300, "{m} particles");
 }
 
-/// After 0.6 s, over 0.3 s: the surface level within 1° (the quick tier holds it at 1.5 cm).
+/// After 0.4 s, over 0.2 s: the surface level within 1° (the quick tier holds it at 1.5 cm).
 #[test]
 fn water_at_rest_in_the_vessel_mesh_tilted_30_degrees_stays_level() {
-    let r = common::vessel::at_rest(0.01, 0.6, 0.3);
+    let r = common::vessel::at_rest(0.01, 0.4, 0.2);
     eprintln!(
         "{} particles, {} samples: tilt at most {:+.3}°, pressure at depth {:+.2} % against \
          ρ·g·depth",
@@ -118,6 +117,10 @@ fn water_at_rest_in_the_vessel_mesh_tilted_30_degrees_stays_level() {
         r.tilt,
         100.0 * r.pressure_error
     );
-    assert!(r.samples >= 60, "{r:?}");
+    assert!(r.samples >= 40, "{r:?}");
+    assert!(
+        r.surface.0 > 0.21 && r.surface.1 < 0.23,
+        "the gauges read the level, 0.22 m: {r:?}"
+    );
     assert!(r.tilt.abs() < 1.0, "the surface tilts {:.2}°", r.tilt);
 }

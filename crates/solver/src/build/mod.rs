@@ -239,10 +239,14 @@ impl World {
         if let Some(f) = &spec.effects.wall_friction {
             boundary.set_rough(|p| f.acts_at(p, &container));
         }
-        let gauges = spec
-            .gauges
-            .iter()
-            .map(|g| Gauge::new(g, &boundary, &kernel))
+        let frame = crate::gauge::GaugeFrame {
+            kernel: &kernel,
+            rho0,
+            container: &container,
+            spacing: s,
+        };
+        let gauges = (spec.gauges.iter())
+            .map(|g| Gauge::new(g, &boundary, &frame))
             .collect();
         let (mac, coupling) = GridParts {
             scene: &scene,

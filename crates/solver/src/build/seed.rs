@@ -48,12 +48,9 @@ pub fn particles(
         let top = bounds.max.y;
         let point = |idx: IVec3| origin + (idx.as_vec3() + Vec3::splat(0.5)) * s;
         let liquid = |x: Vec3| {
-            let inside = match (&block.box_, &block.sphere) {
-                (Some(_), _) => bounds.contains(x),
-                (None, Some(sp)) => (x - Vec3::from(sp.center)).length() <= sp.radius,
-                _ => false,
-            };
-            inside && walls.is_fluid(x) && walls.container.contains_strict(x, 0.0)
+            crate::scene::block_contains(block, x)
+                && walls.is_fluid(x)
+                && walls.container.contains_strict(x, 0.0)
         };
         let reached = match block.fill_from {
             Some(from) => {
@@ -61,7 +58,8 @@ pub fn particles(
                 let reached = lattice.flood(Vec3::from(from), walls, s, point, &liquid);
                 if !reached.iter().any(|&r| r) {
                     return Err(format!(
-                        "block `{}`: fill_from {from:?} reaches no lattice point of the block",
+                        "field `block[{k}].fill_from`: {from:?} reaches no lattice point of \
+                         block `{}` (no liquid lattice point next to it)",
                         block.name
                     ));
                 }
@@ -132,16 +130,26 @@ impl Lattice {
         let n = (d.x as usize) * (d.y as usize) * (d.z as usize);
         let clearance = |x: Vec3| {
             (walls.solids.iter())
-                .map(|so| so.clearance(x))
-                .fold(f32::INFINITY, f32::min)
+                .map(|so| so.clearance(x, s))
+                .fold(s, f32::min)
         };
         let mut reached = vec![false; n];
         let mut clear = vec![f32::NAN; n];
-        let start = (from - walls.container.min) / s - Vec3::splat(0.5);
-        let start = start.round().as_ivec3().clamp(self.lo, self.hi);
-        if !liquid(point(start)) {
+        // The nearest liquid point of the eight lattice points round `from`.
+        let corner = ((from - walls.container.min) / s - Vec3::splat(0.5))
+            .floor()
+            .as_ivec3();
+        let start = (0..8)
+            .map(|c| corner + IVec3::new(c & 1, (c >> 1) & 1, c >> 2))
+            .filter(|k| k.cmpge(self.lo).all() && k.cmple(self.hi).all() && liquid(point(*k)))
+            .min_by(|a, b| {
+                (point(*a) - from)
+                    .length()
+                    .total_cmp(&(point(*b) - from).length())
+            });
+        let Some(start) = start else {
             return reached;
-        }
+        };
         let mut queue = std::collections::VecDeque::from([start]);
         reached[self.index(start)] = true;
         clear[self.index(start)] = clearance(point(start));

@@ -6,8 +6,9 @@
 //! to the container's top), counted from the floor, up to the first run of cells spanning `2h`
 //! that each hold fewer than a quarter of a full cell's particles, and the first of those cells'
 //! own particles (the top layer of a surface inside it). Above that, a gap: a drop before its
-//! impact, spray, a raised cube, all SPH. Obstacles' cells count as full, and where one stands
-//! over the gap (a vessel over dry ground) the pool is read again from its top. A gap thinner than the
+//! impact, spray, a raised cube, all SPH. Obstacles' cells are passed over (a pool resting on an
+//! obstacle continues above it); where one stands over the gap (a vessel over dry ground), the
+//! pool is read again from its top. A gap thinner than the
 //! kernel's support is no gap to SPH; and where a cell holds two particles or so (cells of 1.25
 //! spacings), a single cell that happens to hold none in the middle of a pool read as its surface
 //! and, once the band released columns on the reading, released a coarse drop's pool at 0.2 m

@@ -34,15 +34,19 @@ impl World {
         self.gauges.iter().map(|g| self.gauge_height(g)).collect()
     }
 
-    /// Free-surface height at a gauge of this world (its own or another), metres.
-    pub fn gauge_height(&self, g: &Gauge) -> f32 {
-        let frame = GaugeFrame {
+    /// What this world's gauges read besides the particles.
+    pub fn gauge_frame(&self) -> GaugeFrame<'_> {
+        GaugeFrame {
             kernel: &self.kernel,
             rho0: self.tait.rho0,
             container: &self.walls.container,
             spacing: self.params.spacing,
-        };
-        g.height(&self.particles, &frame)
+        }
+    }
+
+    /// Free-surface height at a gauge of this world (its own or another), metres.
+    pub fn gauge_height(&self, g: &Gauge) -> f32 {
+        g.height(&self.particles, &self.gauge_frame())
     }
 
     /// `(max |ρ/ρ0 − 1|, mean |ρ/ρ0 − 1|)` over SPH-treated particles.

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 pub use error::{Locator, SceneError};
 pub use schema::*;
 pub use validate::{
-    block_bounds, valid_name, MAX_SETS, MAX_SURFACE_TENSION, MIN_SOUND_SPEED_RATIO,
+    block_bounds, block_contains, valid_name, MAX_SETS, MAX_SURFACE_TENSION, MIN_SOUND_SPEED_RATIO,
 };
 
 /// A loaded, validated scene.

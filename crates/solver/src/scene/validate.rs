@@ -72,6 +72,15 @@ pub fn block_bounds(b: &BlockSpec) -> Option<Aabb> {
     }
 }
 
+/// True when `p` lies in block `b` (its box, faces included, or its ball).
+pub fn block_contains(b: &BlockSpec, p: Vec3) -> bool {
+    match (&b.box_, &b.sphere) {
+        (Some(bx), _) => bx.aabb().contains(p),
+        (None, Some(sp)) => (p - Vec3::from(sp.center)).length() <= sp.radius,
+        (None, None) => false,
+    }
+}
+
 /// Validate every table of `spec`, in the order of the scene format's documentation; the first
 /// problem found is the error.
 pub fn validate(spec: &SceneSpec, loc: &Locator, base: &Path) -> Result<Vec<Declared>, SceneError> {
@@ -463,12 +472,7 @@ fn check_fill_from(
         return Err(loc.error(at, "must be finite"));
     }
     let p = Vec3::from(from);
-    let inside = match (&b.box_, &b.sphere) {
-        (Some(bx), _) => bx.aabb().contains(p),
-        (None, Some(sp)) => (p - Vec3::from(sp.center)).length() <= sp.radius,
-        (None, None) => false,
-    };
-    if !inside {
+    if !block_contains(b, p) {
         return Err(loc.error(at, format!("{from:?} is not inside block `{}`", b.name)));
     }
     if let Some(so) = solids.iter().find(|so| so.shape.signed_distance(p) < s) {

@@ -11,10 +11,12 @@
 //! bounding volume tree and angle-weighted pseudo-normals for the sign of a mesh point,
 //! Bærentzen & Aanæs 2005): a well-kept crate that rigid bodies (`rapier3d`) share.
 //!
-//! Boundary particles of a posed solid fill its outer shell, the kernel's reach deep, on the
-//! fluid's lattice turned with the solid (`R`), so a tilted vessel's walls are as flat as an
-//! upright one's; a solid not turned samples exactly the fluid's own lattice, so a box given as
-//! a mesh samples the particles of the same box given by `min`/`max`.
+//! Boundary particles of a posed solid fill its outer shell, the kernel's reach deep, on a
+//! lattice of its own frame, `(k + ½)·s` from the low corner of its local bounds, placed with
+//! it (`R`, then the translation): a tilted vessel's walls are as flat as an upright one's, and a
+//! face on that lattice's planes has its first layer `s/2` inside. A solid not turned whose local
+//! low corner lies on the fluid's lattice samples exactly that lattice, so a box given as a mesh
+//! samples the particles of the same box given by `min`/`max`.
 
 pub mod mesh;
 pub mod sdf;
@@ -150,9 +152,10 @@ impl Form {
                 *center - Vec3::splat(*radius),
                 *center + Vec3::splat(*radius),
             ),
+            // Each end's disc reaches `r·√(1 − a_i²)` along axis `i` (`a` the unit axis).
             Form::Cylinder { from, to, radius } => {
-                let r = Vec3::splat(*radius);
-                Aabb::new(from.min(*to) - r, from.max(*to) + r)
+                let reach = disc_reach(*to - *from, *radius);
+                Aabb::new(from.min(*to) - reach, from.max(*to) + reach)
             }
             Form::Mesh { mesh, .. } => mesh.bounds(),
         }
@@ -264,12 +267,9 @@ impl Shape {
                         let c = placement.to_world(*center);
                         Aabb::new(c - Vec3::splat(*radius), c + Vec3::splat(*radius))
                     }
-                    // Each end's disc reaches `r·√(1 − a_i²)` along axis `i` (`a` the axis).
                     Form::Cylinder { from, to, radius } => {
                         let (a, b) = (placement.to_world(*from), placement.to_world(*to));
-                        let axis = (b - a).normalize();
-                        let reach =
-                            *radius * (Vec3::ONE - axis * axis).max(Vec3::ZERO).map(f32::sqrt);
+                        let reach = disc_reach(b - a, *radius);
                         Aabb::new(a.min(b) - reach, a.max(b) + reach)
                     }
                     Form::Mesh { mesh, .. } => hull(&mut mesh.vertices.iter().copied()),
@@ -318,6 +318,12 @@ impl Shape {
             }
         }
     }
+}
+
+/// How far a disc of `radius` across `axis` reaches along each world axis: `r·√(1 − a_i²)`.
+fn disc_reach(axis: Vec3, radius: f32) -> Vec3 {
+    let a = axis.normalize();
+    radius * (Vec3::ONE - a * a).max(Vec3::ZERO).map(f32::sqrt)
 }
 
 fn corners(b: &Aabb) -> [Vec3; 8] {
@@ -393,14 +399,11 @@ impl Solid {
         }
     }
 
-    /// A lower bound of the distance from `p` to the solid, metres (negative inside): the
-    /// distance itself where the field is kept, the distance to the solid's bounding box
-    /// beyond it (never more than the true distance).
-    pub fn clearance(&self, p: Vec3) -> f32 {
-        match &self.reading {
-            Reading::Field(f) if f.covers(p) => f.distance(p),
-            _ => box_distance(p - self.bounds.center(), 0.5 * self.bounds.size()),
-        }
+    /// The distance from `p` to the solid, metres (negative inside), where it is under `max`;
+    /// `max` beyond: a lower bound, from the exact shape (a query the BVH prunes at `max`), not
+    /// from the field, whose interpolation reads high across a wall thinner than its cell.
+    pub fn clearance(&self, p: Vec3, max: f32) -> f32 {
+        self.shape.signed_distance_within(p, max).unwrap_or(max)
     }
 
     /// True when `p` is strictly inside.
@@ -455,13 +458,26 @@ impl Solid {
                 if !self.bounds.contains_strict(*x, -margin) {
                     return false;
                 }
-                let (d, grad) = f.distance_and_gradient(*x);
+                let (mut d, grad) = f.distance_and_gradient(*x);
                 if d >= margin {
                     return false;
                 }
-                let n = grad.normalize_or_zero();
+                let mut n = grad.normalize_or_zero();
                 if n == Vec3::ZERO {
-                    return false;
+                    // Deeper than the field's band (it reads a constant there): the exact shape,
+                    // its gradient by central differences. Rare: a particle that far in.
+                    d = self.shape.signed_distance(*x);
+                    let e = 0.5 * f.cell();
+                    let at = |o: Vec3| self.shape.signed_distance(*x + o);
+                    n = Vec3::new(
+                        at(Vec3::X * e) - at(Vec3::NEG_X * e),
+                        at(Vec3::Y * e) - at(Vec3::NEG_Y * e),
+                        at(Vec3::Z * e) - at(Vec3::NEG_Z * e),
+                    )
+                    .normalize_or_zero();
+                    if n == Vec3::ZERO {
+                        return false;
+                    }
                 }
                 *x += (margin - d) * n;
                 let into = v.dot(n);
@@ -494,7 +510,7 @@ impl Solid {
                 let k0 = ((b.min - origin) / spacing - Vec3::splat(0.5)).floor();
                 let k1 = ((b.max - origin) / spacing - Vec3::splat(0.5)).ceil();
                 // The identity adds exactly: an unturned box's points are the fluid lattice's.
-                (k0, k1 - k0, Box::new(move |q: Vec3| origin + q))
+                (k0, k1 - k0 + Vec3::ONE, Box::new(move |q: Vec3| origin + q))
             }
             Shape::Posed { form, placement } => {
                 let local = form.local_bounds();
@@ -508,9 +524,9 @@ impl Solid {
         };
         let n = size.as_ivec3();
         let mut pts = Vec::new();
-        for kz in 0..=n.z {
-            for ky in 0..=n.y {
-                for kx in 0..=n.x {
+        for kz in 0..n.z {
+            for ky in 0..n.y {
+                for kx in 0..n.x {
                     let k = anchor + Vec3::new(kx as f32, ky as f32, kz as f32);
                     let p = place((k + 0.5) * spacing);
                     if self.contains(p) && self.distance(p) >= -reach && keep(p) {
@@ -599,5 +615,30 @@ mod tests {
         for (p, q) in a.iter().zip(&m) {
             assert!((*p - *q).length() < 1e-6);
         }
+    }
+
+    /// A particle deeper in a posed solid than its field's band (where the field is constant)
+    /// is still put back out, along the exact shape's gradient.
+    #[test]
+    fn the_guard_brings_out_a_particle_deeper_than_the_field_s_band() {
+        let ball = Shape::Posed {
+            form: Form::Sphere {
+                center: Vec3::ZERO,
+                radius: 0.1,
+            },
+            placement: Placement {
+                pivot: Vec3::ZERO,
+                translate: Vec3::splat(0.5),
+                rotation: Quat::IDENTITY,
+            },
+        };
+        let solid = Solid::new("ball".into(), ball, 0.005, 0.02);
+        let (mut x, mut v) = (Vec3::new(0.53, 0.5, 0.5), Vec3::new(-1.0, 0.0, 0.0));
+        assert!(solid.guard(&mut x, &mut v, 0.001));
+        assert!(
+            ((x - Vec3::splat(0.5)).length() - 0.101).abs() < 1e-3,
+            "{x}"
+        );
+        assert!(v.x >= 0.0, "{v}");
     }
 }

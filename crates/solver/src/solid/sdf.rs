@@ -43,11 +43,12 @@ impl Sdf {
     }
 
     /// Sample `shape`'s signed distance over `bounds` grown by `pad`, every `cell` metres: exact
-    /// where it is within `pad` of the surface (the band every reader of the field uses: the
-    /// guard, the boundary shell, the seeding's clearance), `±pad` beyond, its sign carried in
+    /// where it is within `band = max(pad, cell)` of the surface (the band every reader of the field uses: the
+    /// guard, the boundary shell, the seeding's clearance), `±band` beyond, its sign carried in
     /// from the band (a flood over the nodes' six neighbours: two neighbours a cell apart with a
-    /// surface between them are both within a cell of it, so a node beyond `pad ≥ cell` shares
-    /// its neighbour's side). Beyond the band the field is a lower bound of the distance.
+    /// surface between them are both within a cell of it, so a node beyond `band ≥ cell` shares
+    /// its neighbour's side). Beyond the band the field's magnitude is a lower bound of the
+    /// distance's, and its gradient zero (the guard asks the exact shape there).
     pub fn build(shape: &Shape, bounds: Aabb, cell: f32, pad: f32) -> Sdf {
         let (origin, dims) = Self::grid(bounds, cell, pad);
         let band = pad.max(cell);
@@ -119,6 +120,11 @@ impl Sdf {
             return None;
         }
         Some((i, g - c))
+    }
+
+    /// The grid's cell edge, metres.
+    pub fn cell(&self) -> f32 {
+        self.cell
     }
 
     /// True when `p` lies in the grid, where [`Sdf::distance`] reads the field.

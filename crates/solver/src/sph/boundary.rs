@@ -1,8 +1,8 @@
 //! Solid walls as boundary particles.
 //!
 //! Model: dummy boundary particles on the fluid's own lattice, filling every solid (the
-//! container's six walls, each static box, and every other solid on the lattice turned with it:
-//! [`crate::solid::Solid::shell`]) to the depth the kernel reaches from the
+//! container's six walls, each static box, and every other solid on a lattice of its own frame,
+//! placed with it: [`crate::solid::Solid::shell`]) to the depth the kernel reaches from the
 //! fluid side, `⌈(2h − s/2)/s⌉` layers, so a fluid particle at a wall sees a full
 //! neighbourhood. Each carries the mass-equivalent `ψ = ρ0·s³` and acts as the fluid
 //! particle's mirror image. In the pressure force it takes the particle's density and the
@@ -116,7 +116,7 @@ impl Boundary {
                 }
             }
         }
-        // Every other solid's shell, on the lattice turned with it; where solids overlap, the
+        // Every other solid's shell, on the lattice of its own frame; where solids overlap, the
         // boxes' particles and then the earlier solid's stand.
         for (k, solid) in walls.solids.iter().enumerate() {
             if solid.exact_box().is_some() {

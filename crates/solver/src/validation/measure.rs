@@ -364,7 +364,7 @@ pub fn drop_trace(scene: Scene, kind: &Kind) -> Result<(Measured, DropTrace), St
                 x: c.min.x + (i as f32 + 0.5) / *field_n as f32 * (c.max.x - c.min.x),
                 z: c.min.z + (j as f32 + 0.5) / *field_n as f32 * (c.max.z - c.min.z),
             };
-            Gauge::new(&spec, &w.boundary, &w.kernel)
+            Gauge::new(&spec, &w.boundary, &w.gauge_frame())
         })
         .collect();
     let energy = Energy::start(&w);

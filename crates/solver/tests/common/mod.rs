@@ -142,7 +142,7 @@ pub fn column_gauges(world: &World) -> Vec<macsph_solver::gauge::Gauge> {
             out.push(macsph_solver::gauge::Gauge::new(
                 &spec,
                 world.boundary(),
-                world.kernel(),
+                &world.gauge_frame(),
             ));
         }
     }

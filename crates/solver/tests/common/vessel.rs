@@ -16,10 +16,13 @@ pub struct AtRest {
     pub pressure_error: f64,
     pub samples: usize,
     pub particles: usize,
+    /// The lowest and highest height either gauge read, metres (the level is 0.22 m).
+    pub surface: (f32, f32),
 }
 
 /// The bundled vessel at `spacing`, run to `settle` seconds, then read every 20 steps to
-/// `settle + window`; every particle contained at every reading.
+/// `settle + window`; every particle contained at every reading. Both gauges stand over the
+/// vessel's wall above dry ground: they read the liquid resting on the solid.
 pub fn at_rest(spacing: f32, settle: f64, window: f64) -> AtRest {
     let path = super::repo("scenes/tilted_vessel.toml");
     let text = std::fs::read_to_string(&path).unwrap();
@@ -35,12 +38,16 @@ pub fn at_rest(spacing: f32, settle: f64, window: f64) -> AtRest {
     let gauges = world.gauges().to_vec();
     let dx = (gauges[1].x - gauges[0].x) as f64;
     let (mut sum_p, mut sum_rgd, mut tilt, mut samples) = (0.0, 0.0, 0.0f64, 0);
+    let mut surface_range = (f32::INFINITY, f32::NEG_INFINITY);
     while world.time() < settle + window {
         for _ in 0..20 {
             world.step().unwrap_or_else(|e| panic!("{e}"));
         }
         super::assert_contained(&world, "tilted vessel");
         let h = world.gauge_heights();
+        for &y in &h {
+            surface_range = (surface_range.0.min(y), surface_range.1.max(y));
+        }
         let angle = ((h[1] - h[0]) as f64 / dx).atan().to_degrees();
         if angle.abs() > tilt.abs() {
             tilt = angle;
@@ -54,6 +61,7 @@ pub fn at_rest(spacing: f32, settle: f64, window: f64) -> AtRest {
         pressure_error: sum_p / sum_rgd - 1.0,
         samples,
         particles: world.len(),
+        surface: surface_range,
     }
 }
 
