@@ -1,6 +1,16 @@
 //! Axis-aligned boxes and spheres, the shapes scenes are made of.
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
+
+/// The six face neighbours of a lattice point (the steps of the floods over lattices and grids).
+pub const FACE_NEIGHBOURS: [IVec3; 6] = [
+    IVec3::X,
+    IVec3::NEG_X,
+    IVec3::Y,
+    IVec3::NEG_Y,
+    IVec3::Z,
+    IVec3::NEG_Z,
+];
 
 /// An axis-aligned box, `min` ≤ `max` component-wise, metres.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

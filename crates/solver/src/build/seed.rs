@@ -153,17 +153,9 @@ impl Lattice {
         let mut queue = std::collections::VecDeque::from([start]);
         reached[self.index(start)] = true;
         clear[self.index(start)] = clearance(point(start));
-        const STEPS: [IVec3; 6] = [
-            IVec3::X,
-            IVec3::NEG_X,
-            IVec3::Y,
-            IVec3::NEG_Y,
-            IVec3::Z,
-            IVec3::NEG_Z,
-        ];
         while let Some(a) = queue.pop_front() {
             let ca = clear[self.index(a)];
-            for step in STEPS {
+            for step in crate::geometry::FACE_NEIGHBOURS {
                 let b = a + step;
                 if b.cmplt(self.lo).any() || b.cmpgt(self.hi).any() {
                     continue;

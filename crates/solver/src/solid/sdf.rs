@@ -74,14 +74,7 @@ impl Sdf {
             .collect();
         while let Some(a) = queue.pop_front() {
             let side = values[index(a.x, a.y, a.z)].signum();
-            for step in [
-                IVec3::X,
-                IVec3::NEG_X,
-                IVec3::Y,
-                IVec3::NEG_Y,
-                IVec3::Z,
-                IVec3::NEG_Z,
-            ] {
+            for step in crate::geometry::FACE_NEIGHBOURS {
                 let b = a + step;
                 if b.cmplt(IVec3::ZERO).any() || b.cmpge(dims).any() {
                     continue;
