@@ -270,3 +270,23 @@ fn no_node_of_the_mixed_bowl_lies_inside_the_bowl() {
         }
     }
 }
+
+/// `scenes/dam_break_cylinder.toml` in mixed mode with its thin band (0.08 m) runs its first
+/// 300 steps with every blow-up check of a run (energy within the forces' work included); at
+/// 0.04 m the start tripped the energy check within 30 steps.
+#[test]
+fn the_dam_break_over_a_cylinder_runs_mixed_from_its_start() {
+    let mut scene = common::scene("dam_break_cylinder.toml");
+    scene.spec.mode = macsph_solver::scene::Mode::Mixed;
+    scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
+    let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
+    let opts = macsph_solver::run::RunOptions {
+        steps: Some(300),
+        ..Default::default()
+    };
+    let observer = &mut macsph_solver::observe::NoopObserver;
+    let summary = macsph_solver::run::run(&mut world, &mut [observer], &opts)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(summary.steps, 300);
+    common::assert_contained(&world, "after 300 steps");
+}
