@@ -399,9 +399,9 @@ impl Solid {
         }
     }
 
-    /// The distance from `p` to the solid, metres (negative inside), where it is under `max`;
-    /// `max` beyond: a lower bound, from the exact shape (a query the BVH prunes at `max`), not
-    /// from the field, whose interpolation reads high across a wall thinner than its cell.
+    /// How far `p`, a point outside the solid, lies from it, metres, capped at `max` (a lower
+    /// bound of the distance): from the exact shape (a query the BVH prunes at `max`), not from
+    /// the field, whose interpolation reads high across a wall thinner than its cell.
     pub fn clearance(&self, p: Vec3, max: f32) -> f32 {
         self.shape.signed_distance_within(p, max).unwrap_or(max)
     }

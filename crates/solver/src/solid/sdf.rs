@@ -120,12 +120,6 @@ impl Sdf {
         self.cell
     }
 
-    /// True when `p` lies in the grid, where [`Sdf::distance`] reads the field.
-    #[inline]
-    pub fn covers(&self, p: Vec3) -> bool {
-        self.locate(p).is_some()
-    }
-
     /// The interpolated signed distance at `p`, metres; outside the grid (further than its
     /// pad from the shape) the distance to the grid's box, which is smaller than the shape's.
     #[inline]
