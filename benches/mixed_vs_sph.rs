@@ -142,12 +142,12 @@ impl Side {
         let field: Vec<Gauge> = (0..FIELD_N * FIELD_N)
             .map(|k| {
                 let (a, b) = ((k % FIELD_N) as f32 + 0.5, (k / FIELD_N) as f32 + 0.5);
-                let spec = GaugeSpec {
-                    name: format!("f{k}"),
-                    x: c.min.x + (c.max.x - c.min.x) * a / FIELD_N as f32,
-                    z: c.min.z + (c.max.z - c.min.z) * b / FIELD_N as f32,
-                };
-                Gauge::new(&spec, world.boundary(), world.kernel())
+                let spec = GaugeSpec::at(
+                    format!("f{k}"),
+                    c.min.x + (c.max.x - c.min.x) * a / FIELD_N as f32,
+                    c.min.z + (c.max.z - c.min.z) * b / FIELD_N as f32,
+                );
+                Gauge::new(&spec, world.boundary(), &world.gauge_frame())
             })
             .collect();
         let fields = vec![field.iter().map(|f| world.gauge_height(f)).collect()];

@@ -21,6 +21,7 @@ pub mod observe;
 pub mod params;
 pub mod particles;
 pub mod pipeline;
+pub mod probe;
 pub mod run;
 pub mod scene;
 pub mod sets;

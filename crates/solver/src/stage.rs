@@ -54,6 +54,8 @@ pub enum Stage {
     Markers,
     /// MIXB pressure from the grid, density from eq. 6 inverted (after the SPH step).
     MixPressureDensity,
+    /// The pressure probes read the step's state (`[[probe]]`).
+    Probes,
 }
 
 impl Stage {
@@ -81,6 +83,7 @@ impl Stage {
             Stage::MixaBlend => "mixa_blend",
             Stage::Markers => "markers",
             Stage::MixPressureDensity => "mix_pressure_density",
+            Stage::Probes => "probes",
         }
     }
 }

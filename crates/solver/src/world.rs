@@ -59,6 +59,7 @@ pub struct World {
     pub(crate) sets: Vec<String>,
     pub(crate) boundary: Boundary,
     pub(crate) gauges: Vec<Gauge>,
+    pub(crate) probes: Vec<crate::probe::Probe>,
     pub(crate) effects: Declared,
     /// Surface normals in grid order: allocated only with surface tension.
     pub(crate) normals: Vec<glam::Vec3A>,

@@ -1,5 +1,6 @@
 //! A deep tank at rest in mixed mode: after settling, the pressure is continuous across the
-//! interface and the particles there are still.
+//! interface, the particles there are still, and probes in the MAC region (on the floor, a side
+//! wall, a corner) read the grid's hydrostatic pressure.
 
 mod common;
 
@@ -22,6 +23,9 @@ fn tank_scene() -> String {
         .field("mixed", "depth = 0.15")
         .field("mac", "cell_size = 0.025")
         .gauge("centre", 0.15, 0.025)
+        .probe("floor", [0.15, 0.0, 0.025], Some(0.2))
+        .probe("wall", [0.0, 0.1, 0.025], Some(0.2))
+        .probe("corner", [0.3, 0.0, 0.05], Some(0.2))
         .text()
 }
 
@@ -107,6 +111,28 @@ fn deep_tank_at_rest_is_continuous_across_the_interface() {
             (a.0 - b.0).abs() < tol,
             "pressure jumps by {:.2} Pa across the interface (2 % of ρ·g·depth = {tol:.2} Pa)",
             (a.0 - b.0).abs()
+        );
+    }
+
+    // The probes lie in the MAC region and read the grid: ρ0·g·(η − y) within 1 % of ρ0·g·η.
+    let rho_g = (world.tait().rho0 * g) as f64;
+    for probe in world.probes() {
+        let expected = rho_g * (surface - probe.at.y) as f64;
+        let error = (probe.value() - expected) / (rho_g * surface as f64);
+        println!(
+            "probe {} at {:?}: {:.1} Pa against ρ0·g·(η − y) = {expected:.1} Pa ({:+.2} %)",
+            probe.name,
+            probe.at.to_array(),
+            probe.value(),
+            100.0 * error
+        );
+        assert!(probe.at.y < bm, "probe {} in the MAC region", probe.name);
+        assert!(
+            error.abs() <= 0.01,
+            "probe {} reads {:.1} Pa against {expected:.1} Pa ({:+.2} % of ρ0·g·η)",
+            probe.name,
+            probe.value(),
+            100.0 * error
         );
     }
 

@@ -248,6 +248,9 @@ impl World {
         let gauges = (spec.gauges.iter())
             .map(|g| Gauge::new(g, &boundary, &frame))
             .collect();
+        let probes = (spec.probes.iter())
+            .map(|p| crate::probe::Probe::new(p, &boundary, &kernel))
+            .collect();
         let (mac, coupling) = GridParts {
             scene: &scene,
             walls: &walls,
@@ -280,6 +283,7 @@ impl World {
             sets,
             boundary,
             gauges,
+            probes,
             effects,
             normals: Vec::new(),
             grid: NeighbourGrid::new(layout),

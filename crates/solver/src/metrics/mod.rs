@@ -61,6 +61,7 @@ pub fn column_names(world: &World) -> Arc<[String]> {
             .map(|s| format!("stage_{}_ms", s.name())),
     );
     names.extend(world.gauges.iter().map(|g| format!("gauge_{}", g.name)));
+    names.extend(world.probes.iter().map(|p| format!("probe_{}", p.name)));
     for set in scene_sets(world) {
         names.push(format!("set_{set}_y"));
         names.push(format!("set_{set}_speed"));
@@ -114,6 +115,7 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
     }
     values.extend(world.stage_ms().iter().copied());
     values.extend(world.gauge_heights().into_iter().map(|h| h as f64));
+    values.extend(world.probes.iter().map(|p| p.value()));
     for s in crate::sets::stats(&world.particles, scene_sets(world).len()) {
         values.extend([s.com.y, s.velocity.length()]);
     }

@@ -1,7 +1,8 @@
 //! The MAC grid alone (closed, completely filled domains): the particles are markers the grid
 //! moves.
 //!
-//! timestep → mac_momentum_poisson (push, momentum, Poisson, projection) → markers (RK2) → checks
+//! timestep → mac_momentum_poisson (push, momentum, Poisson, projection) → (probes) →
+//! markers (RK2) → checks
 
 use crate::coupling::markers;
 use crate::sph::check::BlowUp;
@@ -9,8 +10,13 @@ use crate::stage::Stage::{self, *};
 use crate::world::World;
 
 /// The stages of a MAC step, in order.
-pub(crate) fn stages(_: &World) -> Vec<Stage> {
-    vec![TimeStep, MacStep, Markers, Checks]
+pub(crate) fn stages(w: &World) -> Vec<Stage> {
+    let mut v = vec![TimeStep, MacStep];
+    if !w.probes.is_empty() {
+        v.push(Probes);
+    }
+    v.extend([Markers, Checks]);
+    v
 }
 
 /// Run one stage of the MAC step.
@@ -39,6 +45,7 @@ pub(crate) fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
             }
         }
         Checks => return super::sph::checks(w),
+        Probes => w.read_probes(),
         other => unreachable!("stage {} is not in the MAC step", other.name()),
     }
     Ok(())

@@ -38,6 +38,9 @@ pub struct SceneSpec {
     /// Wave gauges (`[[gauge]]`).
     #[serde(default, rename = "gauge")]
     pub gauges: Vec<GaugeSpec>,
+    /// Pressure probes (`[[probe]]`).
+    #[serde(default, rename = "probe")]
+    pub probes: Vec<ProbeSpec>,
     /// Recorded output.
     #[serde(default)]
     pub output: OutputParams,
@@ -637,6 +640,46 @@ pub struct GaugeSpec {
     pub x: f32,
     /// Horizontal position `z`, metres.
     pub z: f32,
+    /// What the gauge reads: `"wire"` (default) or `"continuous"` ([`crate::gauge`]).
+    #[serde(default)]
+    pub reading: GaugeReading,
+}
+
+impl GaugeSpec {
+    /// A wire gauge named `name` at `(x, z)`.
+    pub fn at(name: impl Into<String>, x: f32, z: f32) -> Self {
+        Self {
+            name: name.into(),
+            x,
+            z,
+            reading: GaugeReading::default(),
+        }
+    }
+}
+
+/// A pressure probe: the pressure at a point, every step ([`crate::probe`]).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSpec {
+    /// Column name suffix (`probe_<name>`). Required, unique among probes.
+    pub name: String,
+    /// The point `[x, y, z]`, metres: in the liquid, or on a wall or a solid's face.
+    pub at: [f32; 3],
+    /// Averaging window, seconds: the probe reports its mean over the last `filter` seconds.
+    /// Default: none (each step's reading).
+    #[serde(default)]
+    pub filter: Option<f64>,
+}
+
+/// What a gauge reads ([`crate::gauge`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GaugeReading {
+    /// The base plus the wetted length of the line above it (a wire probe).
+    #[default]
+    Wire,
+    /// The top of the liquid continuous from the floor (or a solid it rests on).
+    Continuous,
 }
 
 /// Recorded output.

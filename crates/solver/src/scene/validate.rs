@@ -93,6 +93,7 @@ pub fn validate(spec: &SceneSpec, loc: &Locator, base: &Path) -> Result<Vec<Decl
     let g = check_effects(spec, loc)?;
     check_sound_speed(spec, container, reach, g, loc)?;
     check_gauges(spec, container, loc)?;
+    check_probes(spec, container, &solids, loc)?;
     check_output(spec, loc)?;
     check_mac(spec, container, loc)?;
     check_forces(spec, loc)?;
@@ -614,6 +615,64 @@ fn check_gauges(spec: &SceneSpec, container: Aabb, loc: &Locator) -> Result<(), 
         }
         if !inside(gs.z, container.min.z, container.max.z) {
             return Err(loc.error(&format!("{field}.z"), "must lie inside the container"));
+        }
+    }
+    Ok(())
+}
+
+/// `[[probe]]`: names, points inside the container (its faces included) and not deep inside a
+/// solid (more than half a spacing), filters.
+fn check_probes(
+    spec: &SceneSpec,
+    container: Aabb,
+    solids: &[Declared],
+    loc: &Locator,
+) -> Result<(), SceneError> {
+    let s = spec.particles.spacing;
+    for (i, ps) in spec.probes.iter().enumerate() {
+        let field = format!("probe[{i}]");
+        if !valid_name(&ps.name) {
+            return Err(loc.error(
+                &format!("{field}.name"),
+                format!("`{}` is not a valid probe name", ps.name),
+            ));
+        }
+        if spec.probes[..i].iter().any(|o| o.name == ps.name) {
+            return Err(loc.error(
+                &format!("{field}.name"),
+                format!("probe name `{}` is used twice", ps.name),
+            ));
+        }
+        let at = format!("{field}.at");
+        if !finite3(ps.at) {
+            return Err(loc.error(&at, "must be finite"));
+        }
+        let p = Vec3::from(ps.at);
+        if !container.contains(p) {
+            return Err(loc.error(&at, format!("{:?} lies outside the container", ps.at)));
+        }
+        if let Some(so) = solids
+            .iter()
+            .find(|so| so.shape.signed_distance(p) < -0.5 * s)
+        {
+            return Err(loc.error(
+                &at,
+                format!(
+                    "{:?} lies inside solid `{}`, more than half a spacing ({} m) from its \
+                     surface; put the probe in the liquid or on the solid's face",
+                    ps.at,
+                    so.name,
+                    0.5 * s
+                ),
+            ));
+        }
+        if let Some(t) = ps.filter {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(loc.error(
+                    &format!("{field}.filter"),
+                    format!("must be a positive time in seconds, got {t}"),
+                ));
+            }
         }
     }
     Ok(())

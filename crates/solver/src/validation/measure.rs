@@ -359,11 +359,11 @@ pub fn drop_trace(scene: Scene, kind: &Kind) -> Result<(Measured, DropTrace), St
     let field: Vec<Gauge> = (0..field_n * field_n)
         .map(|k| {
             let (i, j) = (k % field_n, k / field_n);
-            let spec = GaugeSpec {
-                name: format!("field_{i}_{j}"),
-                x: c.min.x + (i as f32 + 0.5) / *field_n as f32 * (c.max.x - c.min.x),
-                z: c.min.z + (j as f32 + 0.5) / *field_n as f32 * (c.max.z - c.min.z),
-            };
+            let spec = GaugeSpec::at(
+                format!("field_{i}_{j}"),
+                c.min.x + (i as f32 + 0.5) / *field_n as f32 * (c.max.x - c.min.x),
+                c.min.z + (j as f32 + 0.5) / *field_n as f32 * (c.max.z - c.min.z),
+            );
             Gauge::new(&spec, &w.boundary, &w.gauge_frame())
         })
         .collect();

@@ -134,11 +134,11 @@ pub fn column_gauges(world: &World) -> Vec<macsph_solver::gauge::Gauge> {
     let mut out = Vec::with_capacity(nx * nz);
     for k in 0..nz {
         for i in 0..nx {
-            let spec = macsph_solver::scene::GaugeSpec {
-                name: format!("column_{i}_{k}"),
-                x: (l.origin.x + (i as f64 + 0.5) * l.cell) as f32,
-                z: (l.origin.z + (k as f64 + 0.5) * l.cell) as f32,
-            };
+            let spec = macsph_solver::scene::GaugeSpec::at(
+                format!("column_{i}_{k}"),
+                (l.origin.x + (i as f64 + 0.5) * l.cell) as f32,
+                (l.origin.z + (k as f64 + 0.5) * l.cell) as f32,
+            );
             out.push(macsph_solver::gauge::Gauge::new(
                 &spec,
                 world.boundary(),

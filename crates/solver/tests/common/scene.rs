@@ -84,6 +84,16 @@ impl SceneText {
         self
     }
 
+    /// A pressure probe named `name` at `at`, metres, averaging over `filter` seconds if given.
+    pub fn probe(mut self, name: &str, at: [f32; 3], filter: Option<f64>) -> Self {
+        let filter = filter.map_or(String::new(), |t| format!("filter = {t:?}\n"));
+        self.gauges.push(format!(
+            "[[probe]]\nname = \"{name}\"\nat = {}\n{filter}",
+            v3(at)
+        ));
+        self
+    }
+
     /// A line `line` of the table `[table]`.
     pub fn field(mut self, table: &str, line: &str) -> Self {
         self.fields.push((table.to_string(), line.to_string()));
