@@ -56,6 +56,7 @@ fn bench(name: &str, rounds: usize, steps: usize) {
     let mut other = Boundary {
         packed: Vec::new(),
         rough: Vec::new(),
+        owner: Vec::new(),
         grid,
     };
     let (fluid, walls) = (world.len(), world.boundary().len());

@@ -54,8 +54,9 @@ pub enum Stage {
     Markers,
     /// MIXB pressure from the grid, density from eq. 6 inverted (after the SPH step).
     MixPressureDensity,
-    /// The pressure probes read the step's state (`[[probe]]`).
-    Probes,
+    /// The instruments read the step's state: pressure probes (`[[probe]]`) and the loads on
+    /// named solids.
+    Instruments,
 }
 
 impl Stage {
@@ -83,7 +84,7 @@ impl Stage {
             Stage::MixaBlend => "mixa_blend",
             Stage::Markers => "markers",
             Stage::MixPressureDensity => "mix_pressure_density",
-            Stage::Probes => "probes",
+            Stage::Instruments => "instruments",
         }
     }
 }

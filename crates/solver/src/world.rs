@@ -59,7 +59,9 @@ pub struct World {
     pub(crate) sets: Vec<String>,
     pub(crate) boundary: Boundary,
     pub(crate) gauges: Vec<Gauge>,
-    pub(crate) probes: Vec<crate::probe::Probe>,
+    pub(crate) probes: Vec<crate::instruments::probe::Probe>,
+    /// The loads on the scene's named solids.
+    pub(crate) loads: Vec<crate::instruments::load::Load>,
     pub(crate) effects: Declared,
     /// Surface normals in grid order: allocated only with surface tension.
     pub(crate) normals: Vec<glam::Vec3A>,

@@ -1,11 +1,15 @@
 //! Pressure probes against hydrostatics: in a tank at rest, a probe on the floor, on a side
 //! wall, in a corner and in the liquid reads `ρ0·g·(η − y)` (η the gauged surface) within 1 %
 //! of the floor's `ρ0·g·H`, in pure SPH; the mixed tank at rest (`mixed_rest.rs`) holds the same
-//! for probes in its MAC region. A dry probe reads zero.
+//! for probes in its MAC region. A dry probe reads zero. The load on a box held in the liquid
+//! should be its buoyancy, `ρ0·g·V` upwards (open: 80 % of it in this slab).
 
 mod common;
 
+use std::sync::OnceLock;
+
 use common::scene::tank;
+use glam::DVec3;
 use macsph_solver::scene::Scene;
 use macsph_solver::world::World;
 
@@ -15,12 +19,17 @@ const PROBES: [(&str, [f32; 3]); 5] = [
     ("floor", [0.1, 0.0, 0.02]),
     ("wall", [0.0, 0.08, 0.02]),
     ("corner", [0.0, 0.0, 0.02]),
-    ("inside", [0.1, 0.1, 0.02]),
+    ("inside", [0.16, 0.1, 0.02]),
     ("air", [0.1, 0.24, 0.02]),
 ];
 
-/// 0.2 × 0.2 m of water, quasi-2D (4 particles thick), spacing 0.01 m, settled for `settle`
-/// seconds; probes averaging over the last 0.1 s.
+/// A box held in the liquid, through the slab's thickness: its top 0.08 m and its bottom 0.14 m
+/// under the surface.
+const ROCK_MIN: [f32; 3] = [0.07, 0.06, 0.0];
+const ROCK_MAX: [f32; 3] = [0.13, 0.12, 0.04];
+
+/// 0.2 × 0.2 m of water, quasi-2D (4 particles thick), spacing 0.01 m, with the box `rock` held
+/// in it, settled for `settle` seconds; probes averaging over the last 0.2 s.
 fn settled_tank(settle: f64) -> World {
     let mut t = tank([0.2, 0.26, 0.04], 0.01)
         .sound(20.0)
@@ -30,11 +39,15 @@ fn settled_tank(settle: f64) -> World {
         .gravity()
         .viscosity(0.05)
         .end(settle)
-        .gauge("centre", 0.1, 0.02);
+        .gauge("centre", 0.03, 0.02);
     for (name, at) in PROBES {
         t = t.probe(name, at, Some(0.2));
     }
-    let scene = Scene::from_text(&t.text()).unwrap_or_else(|e| panic!("{e}"));
+    let text = format!(
+        "{}\n[[solid]]\nname = \"rock\"\nmin = {ROCK_MIN:?}\nmax = {ROCK_MAX:?}\n",
+        t.text()
+    );
+    let scene = Scene::from_text(&text).unwrap_or_else(|e| panic!("{e}"));
     let mut w = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
     while w.time() < settle {
         w.step().unwrap_or_else(|e| panic!("{e}"));
@@ -42,17 +55,38 @@ fn settled_tank(settle: f64) -> World {
     w
 }
 
-#[test]
-fn probes_in_a_tank_at_rest_read_the_hydrostatic_pressure_within_one_percent() {
-    let w = settled_tank(1.0);
+/// What the settled tank's instruments read, shared by the tests (one run).
+struct Readings {
+    surface: f32,
+    rho0: f64,
+    /// `(name, y, value)` per probe.
+    probes: Vec<(String, f32, f64)>,
+    force: DVec3,
+    torque: DVec3,
+}
+
+fn readings() -> &'static Readings {
+    static RUN: OnceLock<Readings> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let w = settled_tank(1.0);
+        probes_read_hydrostatics(&w);
+        let load = &w.loads()[0];
+        Readings {
+            surface: w.gauge_heights()[0],
+            rho0: w.tait().rho0 as f64,
+            probes: (w.probes().iter())
+                .map(|p| (p.name.clone(), p.at.y, p.value()))
+                .collect(),
+            force: load.force,
+            torque: load.torque,
+        }
+    })
+}
+
+/// Print the particles' own excess over hydrostatics, layer by layer (diagnostic).
+fn probes_read_hydrostatics(w: &World) {
     let surface = w.gauge_heights()[0];
     let rho_g = (w.tait().rho0 * 9.81) as f64;
-    let scale = rho_g * surface as f64;
-    assert!(
-        (surface - H).abs() < 0.005,
-        "the gauge reads the surface at {surface} m"
-    );
-    // The particles' own excess over hydrostatics, layer by layer (diagnostic).
     let p = w.particles();
     for layer in 0..4 {
         let (lo, hi) = (layer as f32 * 0.01, (layer + 1) as f32 * 0.01);
@@ -68,25 +102,62 @@ fn probes_in_a_tank_at_rest_read_the_hydrostatic_pressure_within_one_percent() {
             sum / n as f64
         );
     }
+}
+
+#[test]
+fn probes_in_a_tank_at_rest_read_the_hydrostatic_pressure_within_one_percent() {
+    let r = readings();
+    let surface = r.surface;
+    let rho_g = r.rho0 * 9.81;
+    let scale = rho_g * surface as f64;
+    assert!(
+        (surface - H).abs() < 0.005,
+        "the gauge reads the surface at {surface} m"
+    );
     let mut bad = Vec::new();
-    for probe in w.probes() {
-        let expected = (rho_g * (surface - probe.at.y) as f64).max(0.0);
-        let error = (probe.value() - expected) / scale;
+    for (name, y, value) in &r.probes {
+        let expected = (rho_g * (surface - y) as f64).max(0.0);
+        let error = (value - expected) / scale;
         println!(
-            "{:<7} at {:?}: {:8.1} Pa, ρ0·g·(η − y) = {expected:8.1} Pa ({:+.2} % of ρ0·g·η)",
-            probe.name,
-            probe.at.to_array(),
-            probe.value(),
+            "{name:<7} at y = {y}: {value:8.1} Pa, ρ0·g·(η − y) = {expected:8.1} Pa ({:+.2} % of ρ0·g·η)",
             100.0 * error
         );
         if error.abs() > 0.01 {
             bad.push(format!(
-                "probe `{}` reads {:.1} Pa against {expected:.1} Pa ({:+.2} % of ρ0·g·η)",
-                probe.name,
-                probe.value(),
+                "probe `{name}` reads {value:.1} Pa against {expected:.1} Pa ({:+.2} % of ρ0·g·η)",
                 100.0 * error
             ));
         }
     }
     assert!(bad.is_empty(), "{bad:?}");
+}
+
+/// Open: the box takes 1.129 N of its 1.413 N buoyancy (−20.1 %), with and without the gradient
+/// mirror's departure in the load. Both its faces read about 0.8 of `p·A`; the likeliest cause
+/// is that in this slab four particles thick the front and back walls carry part of the liquid's
+/// weight through the mirror's gradient along them. To be decided on a box in a 3D tank.
+#[test]
+#[ignore = "open: the box takes 80 % of its buoyancy in the quasi-2D slab (see the doc comment)"]
+fn the_load_on_a_box_held_in_a_tank_at_rest_is_its_buoyancy() {
+    let r = readings();
+    let size: Vec<f64> = (0..3).map(|a| (ROCK_MAX[a] - ROCK_MIN[a]) as f64).collect();
+    let volume = size[0] * size[1] * size[2];
+    let buoyancy = r.rho0 * 9.81 * volume;
+    println!(
+        "load on `rock`: force {:?} N, torque {:?} N·m; ρ0·g·V = {buoyancy:.4} N",
+        r.force.to_array(),
+        r.torque.to_array()
+    );
+    let up = (r.force.y - buoyancy) / buoyancy;
+    assert!(
+        up.abs() <= 0.03,
+        "upward force {:.4} N against ρ0·g·V = {buoyancy:.4} N ({:+.2} %)",
+        r.force.y,
+        100.0 * up
+    );
+    assert!(
+        r.force.x.abs() <= 0.03 * buoyancy,
+        "sideways force {:.4} N",
+        r.force.x
+    );
 }

@@ -252,3 +252,79 @@ fn wall_friction_naming_no_wall_is_refused() {
     assert_eq!(e.field, "effects.wall_friction.walls", "{e}");
     assert!(e.to_string().contains("names no wall"), "{e}");
 }
+
+/// `GOOD` with the probes `probes` (each `(name, at)`), and a solid box `rock` from 0.4 to 0.6 m.
+fn with_probes(probes: &[(&str, &str)]) -> String {
+    let mut text = format!(
+        "{GOOD}\n[[solid]]\nname = \"rock\"\nmin = [0.4, 0.0, 0.4]\nmax = [0.6, 0.2, 0.6]\n"
+    );
+    for (name, at) in probes {
+        text.push_str(&format!("\n[[probe]]\nname = \"{name}\"\nat = {at}\n"));
+    }
+    text
+}
+
+#[test]
+fn probes_on_the_floor_a_wall_and_a_solid_face_are_valid() {
+    let text = with_probes(&[
+        ("floor", "[0.2, 0.0, 0.5]"),
+        ("wall", "[0.0, 0.1, 0.5]"),
+        ("rock_top", "[0.5, 0.2, 0.5]"),
+    ]);
+    let scene = parse(&text).expect("valid scene");
+    assert_eq!(scene.spec.probes.len(), 3);
+}
+
+#[test]
+fn a_probe_outside_the_container_is_refused_at_its_line() {
+    let text = with_probes(&[("out", "[0.2, 1.5, 0.5]")]);
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "probe[0].at", "{e}");
+    assert_eq!(
+        e.line,
+        Some(common::line_of(&text, "at = [0.2, 1.5")),
+        "{e}"
+    );
+    assert!(e.to_string().contains("outside the container"), "{e}");
+}
+
+#[test]
+fn a_probe_deep_inside_a_solid_is_refused_naming_the_solid() {
+    let text = with_probes(&[("floor", "[0.2, 0.0, 0.5]"), ("buried", "[0.5, 0.1, 0.5]")]);
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "probe[1].at", "{e}");
+    assert_eq!(
+        e.line,
+        Some(common::line_of(&text, "at = [0.5, 0.1")),
+        "{e}"
+    );
+    assert!(e.to_string().contains("inside solid `rock`"), "{e}");
+}
+
+#[test]
+fn two_probes_of_one_name_are_refused_at_the_second() {
+    let text = with_probes(&[("p", "[0.2, 0.0, 0.5]"), ("p", "[0.3, 0.0, 0.5]")]);
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "probe[1].name", "{e}");
+    assert!(e.to_string().contains("used twice"), "{e}");
+}
+
+#[test]
+fn a_probe_filter_that_is_not_a_positive_time_is_refused() {
+    let text = with_probes(&[("p", "[0.2, 0.0, 0.5]")]) + "filter = -0.1\n";
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "probe[0].filter", "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "filter = -0.1")), "{e}");
+}
+
+#[test]
+fn a_gauge_reading_other_than_wire_or_continuous_is_refused_at_its_line() {
+    let text = format!("{GOOD}\n[[gauge]]\nname = \"g\"\nx = 0.5\nz = 0.5\nreading = \"sonar\"\n");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(
+        e.line,
+        Some(common::line_of(&text, "reading = \"sonar\"")),
+        "{e}"
+    );
+    assert!(e.to_string().contains("sonar"), "{e}");
+}

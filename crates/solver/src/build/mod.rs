@@ -15,6 +15,7 @@ use crate::effects::timed_force::{Forces, Push, Scripted, Until};
 use crate::effects::{ArtificialViscosity, Declared, DensityDiffusion, Gravity, Xsph};
 use crate::gauge::Gauge;
 use crate::geometry::Aabb;
+use crate::instruments::load::Load;
 use crate::kernel::Kernel;
 use crate::mac::MacGrid;
 use crate::particles::{ParticleClass, PermuteScratch};
@@ -249,7 +250,7 @@ impl World {
             .map(|g| Gauge::new(g, &boundary, &frame))
             .collect();
         let probes = (spec.probes.iter())
-            .map(|p| crate::probe::Probe::new(p, &boundary, &kernel))
+            .map(|p| crate::instruments::probe::Probe::new(p, &boundary, &kernel))
             .collect();
         let (mac, coupling) = GridParts {
             scene: &scene,
@@ -263,6 +264,11 @@ impl World {
         }
         .build()?;
         let forces = script(spec);
+        // The load on every solid the scene names.
+        let loads = (spec.solids.iter().zip(&walls.solids).enumerate())
+            .filter(|(_, (sp, _))| sp.name.is_some())
+            .map(|(k, (_, so))| Load::new(so, k, &boundary, mac.as_ref().map(|m| &m.grid)))
+            .collect();
 
         let params = SphParams {
             spacing: s,
@@ -284,6 +290,7 @@ impl World {
             boundary,
             gauges,
             probes,
+            loads,
             effects,
             normals: Vec::new(),
             grid: NeighbourGrid::new(layout),

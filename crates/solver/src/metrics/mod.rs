@@ -62,6 +62,11 @@ pub fn column_names(world: &World) -> Arc<[String]> {
     );
     names.extend(world.gauges.iter().map(|g| format!("gauge_{}", g.name)));
     names.extend(world.probes.iter().map(|p| format!("probe_{}", p.name)));
+    for l in &world.loads {
+        for what in ["force", "torque"] {
+            names.extend(["x", "y", "z"].map(|a| format!("{what}_{}_{a}", l.name)));
+        }
+    }
     for set in scene_sets(world) {
         names.push(format!("set_{set}_y"));
         names.push(format!("set_{set}_speed"));
@@ -116,6 +121,10 @@ pub fn row(world: &World, wall_ms: f64) -> MetricsRow {
     values.extend(world.stage_ms().iter().copied());
     values.extend(world.gauge_heights().into_iter().map(|h| h as f64));
     values.extend(world.probes.iter().map(|p| p.value()));
+    for l in &world.loads {
+        values.extend(l.force.to_array());
+        values.extend(l.torque.to_array());
+    }
     for s in crate::sets::stats(&world.particles, scene_sets(world).len()) {
         values.extend([s.com.y, s.velocity.length()]);
     }

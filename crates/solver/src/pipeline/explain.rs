@@ -150,7 +150,7 @@ fn origin(w: &World, stage: Stage) -> (String, usize) {
             Stage::MacStep => (mac_origin(w), 0),
             Stage::Markers => text("mac grid: advect_markers (RK2)", 12),
             Stage::Checks => (checks_origin(w), 0),
-            Stage::Probes => (probes_origin(w), 0),
+            Stage::Instruments => (probes_origin(w), 0),
             _ => text("mac grid", 0),
         };
     }
@@ -201,7 +201,7 @@ fn origin(w: &World, stage: Stage) -> (String, usize) {
             0,
         ),
         Stage::Forces => (forces_origin(w), 0),
-        Stage::Probes => (probes_origin(w), 0),
+        Stage::Instruments => (probes_origin(w), 0),
         Stage::Xsph => {
             let epsilon = match &spec.effects.viscosity {
                 Some(ViscositySpec::Xsph { epsilon }) => *epsilon,
@@ -325,12 +325,17 @@ fn mac_origin(w: &World) -> String {
 /// What the forces stage applies: the script still to start, and whether a live source may
 /// add forces.
 fn probes_origin(w: &World) -> String {
-    let names: Vec<String> = w
+    let mut parts: Vec<String> = w
         .probes
         .iter()
-        .map(|p| format!("`{}` at {:?}", p.name, p.at.to_array()))
+        .map(|p| format!("probe `{}` at {:?}", p.name, p.at.to_array()))
         .collect();
-    format!("[[probe]]: pressure at {}", names.join(", "))
+    parts.extend(
+        w.loads
+            .iter()
+            .map(|l| format!("the load on solid `{}`", l.name)),
+    );
+    format!("instruments: {}", parts.join(", "))
 }
 
 fn forces_origin(w: &World) -> String {

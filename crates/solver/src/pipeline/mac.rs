@@ -1,7 +1,7 @@
 //! The MAC grid alone (closed, completely filled domains): the particles are markers the grid
 //! moves.
 //!
-//! timestep → mac_momentum_poisson (push, momentum, Poisson, projection) → (probes) →
+//! timestep → mac_momentum_poisson (push, momentum, Poisson, projection) → (instruments) →
 //! markers (RK2) → checks
 
 use crate::coupling::markers;
@@ -12,8 +12,8 @@ use crate::world::World;
 /// The stages of a MAC step, in order.
 pub(crate) fn stages(w: &World) -> Vec<Stage> {
     let mut v = vec![TimeStep, MacStep];
-    if !w.probes.is_empty() {
-        v.push(Probes);
+    if w.has_instruments() {
+        v.push(Instruments);
     }
     v.extend([Markers, Checks]);
     v
@@ -45,7 +45,7 @@ pub(crate) fn run(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
             }
         }
         Checks => return super::sph::checks(w),
-        Probes => w.read_probes(),
+        Instruments => w.read_instruments(),
         other => unreachable!("stage {} is not in the MAC step", other.name()),
     }
     Ok(())

@@ -4,7 +4,7 @@
 //! reorder → band (columns follow the surface, are released or taken back) → classify by
 //! height → neighbours → (shepard) → pressure (eq. 6) → (normals) → timestep → nodes: grid ←
 //! SPH at the fixed nodes (eq. 9) → MAC step (beside the far share of the neighbour pass) → MIXB ← grid (eq. 10) and the MAC
-//! part of the MIXA blend (eq. 11) → sph_forces (the share near MIXB) → (probes) → (gravity) → (forces) →
+//! part of the MIXA blend (eq. 11) → sph_forces (the share near MIXB) → (instruments) → (gravity) → (forces) →
 //! (xsph) → integrate (eq. 8) → SPH part of the MIXA blend (eq. 11) → markers moved by the
 //! grid → MIXB pressure from the grid → walls → checks
 
@@ -41,8 +41,8 @@ pub(crate) fn stages(w: &World) -> Vec<Stage> {
         MixbFromGrid,
         SphForces,
     ]);
-    if !w.probes.is_empty() {
-        v.push(Probes);
+    if w.has_instruments() {
+        v.push(Instruments);
     }
     if fx.gravity.is_some() {
         v.push(Gravity);

@@ -8,6 +8,7 @@
 //! been applied by then, between steps, by the run loop's controller ([`crate::control`]).
 
 pub mod explain;
+pub mod instruments;
 pub mod mac;
 pub mod mixed;
 pub mod sph;

@@ -1,7 +1,7 @@
 //! The WCSPH step (section 3 of the paper), and the stages the other modes share with it.
 //!
 //! reorder → neighbours → (shepard) → pressure (eq. 6) → (normals) → sph_forces (eq. 5, 7) →
-//! (gravity) → (forces) → timestep → (probes) → (xsph) → integrate (eq. 8) → walls → checks
+//! (gravity) → (forces) → timestep → (instruments) → (xsph) → integrate (eq. 8) → walls → checks
 
 use glam::Vec3;
 
@@ -32,8 +32,8 @@ pub(crate) fn stages(w: &World) -> Vec<Stage> {
         v.push(Forces);
     }
     v.push(TimeStep);
-    if !w.probes.is_empty() {
-        v.push(Probes);
+    if w.has_instruments() {
+        v.push(Instruments);
     }
     if fx.xsph.is_some() {
         v.push(Xsph);
@@ -88,7 +88,7 @@ pub(super) fn shared(w: &mut World, stage: Stage) -> Result<(), BlowUp> {
             timed_force::apply(w.forces.active(), &mut p.a, &p.sets, &p.class);
         }
         Integrate => kick_drift(w),
-        Probes => w.read_probes(),
+        Instruments => w.read_instruments(),
         Walls => {
             w.wall_corrections = integrate::guard_walls(&mut w.particles, &w.walls, w.dt);
         }

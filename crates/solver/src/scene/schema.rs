@@ -657,7 +657,7 @@ impl GaugeSpec {
     }
 }
 
-/// A pressure probe: the pressure at a point, every step ([`crate::probe`]).
+/// A pressure probe: the pressure at a point, every step ([`crate::instruments::probe`]).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProbeSpec {

@@ -45,6 +45,9 @@ pub struct Boundary {
     /// Whether wall friction acts at each wall particle, in grid order (all, unless the scene
     /// names the walls: [`Boundary::set_rough`]).
     pub rough: Vec<bool>,
+    /// What each wall particle belongs to, in grid order: 0 the container, `k + 1` the solid
+    /// `k` of [`Walls::solids`] (where solids overlap, the one whose particle stands).
+    pub owner: Vec<u16>,
     pub grid: NeighbourGrid,
 }
 
@@ -95,8 +98,10 @@ impl Boundary {
         let layers = ((support - 0.5 * spacing) / spacing).ceil().max(1.0) as i32;
         let c = walls.container;
         let reach = layers as f32 * spacing;
-        let mut pts = Vec::new();
-        let exact: Vec<Aabb> = walls.solids.iter().filter_map(Solid::exact_box).collect();
+        let (mut pts, mut owners) = (Vec::new(), Vec::new());
+        let exact: Vec<(u16, Aabb)> = (walls.solids.iter().enumerate())
+            .filter_map(|(k, s)| s.exact_box().map(|b| (k as u16 + 1, b)))
+            .collect();
         // The fluid lattice is `c.min + s/2 + k·s`; extend it `layers` beyond each wall.
         let n = ((c.size() / spacing).round().as_ivec3()).max(glam::IVec3::ONE);
         for kz in -layers..n.z + layers {
@@ -106,12 +111,17 @@ impl Boundary {
                         + (Vec3::new(kx as f32, ky as f32, kz as f32) + Vec3::splat(0.5)) * spacing;
                     let in_wall = !c.contains_strict(p, 0.0);
                     // A box's outer shell within the kernel's reach.
-                    let in_box = exact.iter().any(|b| {
+                    let in_box = exact.iter().find(|(_, b)| {
                         b.contains_strict(p, 0.0)
                             && (p - b.min).min(b.max - p).min_element() <= reach
                     });
-                    if in_wall || in_box {
+                    if in_wall || in_box.is_some() {
                         pts.push(p);
+                        owners.push(if in_wall {
+                            0
+                        } else {
+                            in_box.map_or(0, |b| b.0)
+                        });
                     }
                 }
             }
@@ -123,11 +133,13 @@ impl Boundary {
                 continue;
             }
             let earlier = &walls.solids[..k];
+            let before = pts.len();
             pts.extend(solid.shell(c.min, spacing, reach, |p| {
                 c.contains_strict(p, 0.0)
-                    && !exact.iter().any(|b| b.contains_strict(p, 0.0))
+                    && !exact.iter().any(|(_, b)| b.contains_strict(p, 0.0))
                     && !earlier.iter().any(|e| e.contains(p))
             }));
+            owners.resize(owners.len() + pts.len() - before, k as u16 + 1);
         }
         let mut grid = NeighbourGrid::new(layout);
         grid.build(&pts, None);
@@ -136,10 +148,12 @@ impl Boundary {
             .par_iter()
             .map(|&i| pts[i as usize].extend(psi))
             .collect();
+        let owner = grid.sorted.iter().map(|&i| owners[i as usize]).collect();
         let rough = vec![true; pts.len()];
         Self {
             packed,
             rough,
+            owner,
             grid,
         }
     }

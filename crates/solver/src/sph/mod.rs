@@ -576,7 +576,7 @@ impl WallPressure {
     /// acceleration with `e = g` (`acc_p`), `K` and the walls' kernel gradient `wall_grad` (zero
     /// without wall neighbours, then `δ = 0`).
     #[inline(always)]
-    fn departure(gravity: Vec3A, acc_p: Vec3A, kmat: Mat3A, wall_grad: Vec3A) -> Vec3A {
+    pub(crate) fn departure(gravity: Vec3A, acc_p: Vec3A, kmat: Mat3A, wall_grad: Vec3A) -> Vec3A {
         let n2 = wall_grad.length_squared();
         if n2 <= 0.0 {
             return Vec3A::ZERO;

@@ -187,31 +187,3 @@ pub fn carrier_of(class: ParticleClass) -> Carrier {
         ParticleClass::MixB | ParticleClass::Mac => Carrier::Grid,
     }
 }
-
-impl crate::world::World {
-    /// [`crate::stage::Stage::Probes`]: every probe reads this step's state.
-    pub(crate) fn read_probes(&mut self) {
-        let frame = ProbeFrame {
-            kernel: &self.kernel,
-            grid: &self.grid,
-            rho0: self.tait.rho0,
-            gravity: self.effects.gravity.map_or(Vec3::ZERO, |g| g.g),
-            mac: self.mac.as_ref().map(|m| &m.grid),
-        };
-        let (time, dt) = (self.time, self.dt as f64);
-        for probe in &mut self.probes {
-            let carrier = match (self.mode, &self.coupling) {
-                (crate::scene::Mode::Sph, _) => Carrier::Particles,
-                (crate::scene::Mode::Mac, _) => Carrier::Grid,
-                (crate::scene::Mode::Mixed, Some(c)) => carrier_of(c.band.class_of(probe.at)),
-                (crate::scene::Mode::Mixed, None) => Carrier::Particles,
-            };
-            probe.read(&self.particles, &frame, carrier, time, dt);
-        }
-    }
-
-    /// The pressure probes.
-    pub fn probes(&self) -> &[Probe] {
-        &self.probes
-    }
-}
