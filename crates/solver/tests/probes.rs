@@ -44,7 +44,7 @@ fn settled_tank(settle: f64) -> World {
         t = t.probe(name, at, Some(0.2));
     }
     let text = format!(
-        "{}\n[[solid]]\nname = \"rock\"\nmin = {ROCK_MIN:?}\nmax = {ROCK_MAX:?}\n",
+        "{}\n[[solid]]\nname = \"rock\"\nload = true\nmin = {ROCK_MIN:?}\nmax = {ROCK_MAX:?}\n",
         t.text()
     );
     let scene = Scene::from_text(&text).unwrap_or_else(|e| panic!("{e}"));

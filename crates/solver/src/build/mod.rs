@@ -264,9 +264,9 @@ impl World {
         }
         .build()?;
         let forces = script(spec);
-        // The load on every solid the scene names.
+        // The load on every solid the scene asks it of.
         let loads = (spec.solids.iter().zip(&walls.solids).enumerate())
-            .filter(|(_, (sp, _))| sp.name.is_some())
+            .filter(|(_, (sp, _))| sp.load)
             .map(|(k, (_, so))| Load::new(so, k, &boundary, mac.as_ref().map(|m| &m.grid)))
             .collect();
 

@@ -236,6 +236,11 @@ pub struct SolidSpec {
     /// Name (letters, digits, `_`, `-`), unique among solids. Default `solid<i>`, `i` from 0.
     #[serde(default)]
     pub name: Option<String>,
+    /// Report the liquid's load on the solid every step (`force_<name>_*`, `torque_<name>_*`;
+    /// [`crate::instruments::load`]). Default false: it costs about a neighbour pass over the
+    /// particles within `2h` of the solid.
+    #[serde(default)]
+    pub load: bool,
     /// A box's lower corner `[x, y, z]`, metres (with `max`).
     #[serde(default)]
     pub min: Option<[f32; 3]>,
