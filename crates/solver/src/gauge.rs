@@ -173,7 +173,8 @@ impl Gauge {
             if tops.peek().is_some_and(|&&t| t <= y) {
                 // The first sample over a solid: a new base, if liquid lies above it.
                 let t = *tops.next().expect("peeked");
-                let found = self.wetted_from(samples, &mut window.clone(), t, top, dy);
+                let mut ahead = window;
+                let found = self.wetted_from(samples, &mut ahead, t, top, dy);
                 if found > 0.0 {
                     (base, length, prev) = (t - 0.5 * dy, 0.0, None);
                 }

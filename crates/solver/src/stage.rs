@@ -55,7 +55,7 @@ pub enum Stage {
     /// MIXB pressure from the grid, density from eq. 6 inverted (after the SPH step).
     MixPressureDensity,
     /// The instruments read the step's state: pressure probes (`[[probe]]`) and the loads on
-    /// named solids.
+    /// solids declared with `load = true`.
     Instruments,
 }
 

@@ -60,7 +60,7 @@ pub struct World {
     pub(crate) boundary: Boundary,
     pub(crate) gauges: Vec<Gauge>,
     pub(crate) probes: Vec<crate::instruments::probe::Probe>,
-    /// The loads on the scene's named solids.
+    /// The loads on the solids declared with `load = true`.
     pub(crate) loads: Vec<crate::instruments::load::Load>,
     pub(crate) effects: Declared,
     /// Surface normals in grid order: allocated only with surface tension.

@@ -250,7 +250,7 @@ impl World {
             .map(|g| Gauge::new(g, &boundary, &frame))
             .collect();
         let probes = (spec.probes.iter())
-            .map(|p| crate::instruments::probe::Probe::new(p, &boundary, &kernel))
+            .map(|p| crate::instruments::probe::Probe::new(p, &boundary, &kernel, rho0))
             .collect();
         let (mac, coupling) = GridParts {
             scene: &scene,

@@ -8,11 +8,10 @@
 //! `F = Σ_i Σ_b m_i ψ_b (p_i/ρ_i² + p_b/ρ_i²) ∇_i W_ib`, `p_b = p_i + ρ_i g·(x_b − x_i)`,
 //!
 //! floored as the pass floors it, less the gradient mirror's departure `K_ib·δ_i`
-//! ([`crate::sph::WallPressure`]), and the torque `Σ (x_b − c) × f_ib`. Each such particle's
-//! pressure acceleration is summed again for its `δ` (the pass keeps none), so a load costs
-//! about the pass over the particles within `2h` of the solid. Why `δ` matters: along a vertical
-//! face it carries the hydrostatic gradient, so without it a box held in a tank at rest took
-//! 80 % of its buoyancy. Left out: wall friction (`effects.wall_friction`).
+//! ([`crate::sph::WallPressure`]), and the torque `Σ (x_b − c) × f_ib`: the reaction of exactly
+//! the term the pass applies. Each such particle's pressure acceleration is summed again for its
+//! `δ` (the pass keeps none), so a load costs about the pass over the particles within `2h` of
+//! the solid. Left out: wall friction (`effects.wall_friction`).
 //!
 //! Where the grid carries the liquid (mode `mac`; in `mixed`, cells whose centre the band puts in
 //! MIXB or MAC), the grid's pressure on each face between a fluid cell and a cell of the solid,
@@ -20,7 +19,7 @@
 //! along gravity. Why both: in `mixed` a solid that pierces the interface is loaded by the band
 //! above and the grid below.
 
-use glam::{DVec3, Mat3A, Vec3, Vec3A};
+use glam::{DVec3, Mat3A, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use crate::kernel::Kernel;
@@ -44,7 +43,7 @@ struct Face {
     normal: DVec3,
 }
 
-/// The load on one named solid.
+/// The load on one solid.
 #[derive(Clone, Debug)]
 pub struct Load {
     pub name: String,
@@ -68,11 +67,8 @@ pub struct LoadFrame<'a> {
     pub grid: &'a NeighbourGrid,
     pub boundary: &'a Boundary,
     pub rho0: f32,
-    pub gravity: Vec3,
-    /// Floor of `p/ρ²` (0 when negative pressure is clamped, else −∞).
-    pub press_floor: f32,
-    /// The walls' mirror (`particles.wall_pressure`).
-    pub mirror: WallMirror,
+    /// The walls' pressure model of the neighbour pass.
+    pub walls: WallPressure,
     pub mac: Option<&'a MacGrid>,
 }
 
@@ -100,7 +96,7 @@ impl Load {
         if let Some(g) = frame.mac {
             let rho0 = frame.rho0 as f64;
             let area = g.cell_size() * g.cell_size();
-            let gravity = frame.gravity.as_dvec3();
+            let gravity = frame.walls.gravity.as_dvec3();
             let c = self.centre.as_dvec3();
             for face in self.faces.iter().filter(|f| by_grid(f.centre)) {
                 let [i, j, k] = face.cell;
@@ -120,9 +116,33 @@ impl Load {
         let (k, b) = (frame.kernel, frame.boundary);
         let layout = &b.grid.layout;
         let c = Vec3A::from(self.centre);
-        let g = Vec3A::from(frame.gravity);
-        let floor = frame.press_floor;
-        let gradient = frame.mirror == WallMirror::Gradient;
+        let g = Vec3A::from(frame.walls.gravity);
+        let floor = if frame.walls.clamp_negative {
+            0.0
+        } else {
+            f32::NEG_INFINITY
+        };
+        let gradient = frame.walls.mirror == WallMirror::Gradient;
+        // A wall pair of particle `i` (at `xi`, `p_i/ρ_i² = press_i`): its share of the pressure
+        // acceleration along `g`, and its `K_b` (zero where the pass floors the wall's pressure).
+        let pair = |xi: Vec3A, rho_i: f32, press_i: f32, wb: Vec4| {
+            let d = xi - Vec3A::from_vec4(wb);
+            let r2 = d.length_squared();
+            if r2 >= k.support2 || r2 <= 1e-12 {
+                return None;
+            }
+            let gf = k.grad_factor(r2.sqrt());
+            let grad = d * (gf * wb.w);
+            let unfloored = press_i - g.dot(d) / rho_i;
+            let acc = -grad * (press_i + unfloored.max(floor));
+            let kb = if gradient && unfloored > floor {
+                let w = -wb.w * gf / rho_i;
+                Mat3A::from_cols(d * (d.x * w), d * (d.y * w), d * (d.z * w))
+            } else {
+                Mat3A::ZERO
+            };
+            Some((acc, kb, grad))
+        };
         (0..p.len())
             .into_par_iter()
             .with_min_len(1024)
@@ -142,32 +162,15 @@ impl Load {
                     let press_j = p.p[j] / (p.rho[j] * p.rho[j]);
                     acc_p -= d * (k.grad_factor(r2.sqrt()) * p.mass[j] * (press_i + press_j));
                 });
-                // Every wall pair, and the solid's own: `(x_b, ∇W·ψ, p_b/ρ_i², K_b)`.
+                // Every wall pair, for `δ`; then the solid's own pairs again, for their share.
+                let cell = layout.coords(p.x[i]);
                 let (mut kmat, mut wg) = (Mat3A::ZERO, Vec3A::ZERO);
-                let mut own = Vec::new();
-                b.grid.runs_around(layout.coords(p.x[i]), |run| {
-                    for (wb, &o) in b.packed[run.clone()].iter().zip(&b.owner[run]) {
-                        let xb = Vec3A::from_vec4(*wb);
-                        let d = xi - xb;
-                        let r2 = d.length_squared();
-                        if r2 >= k.support2 || r2 <= 1e-12 {
-                            continue;
-                        }
-                        let gf = k.grad_factor(r2.sqrt());
-                        let grad = d * (gf * wb.w);
-                        let unfloored = press_i - g.dot(d) / rho_i;
-                        let pair = -grad * (press_i + unfloored.max(floor));
-                        acc_p += pair;
-                        let kb = if gradient && unfloored > floor {
-                            let w = -wb.w * gf / rho_i;
-                            Mat3A::from_cols(d * (d.x * w), d * (d.y * w), d * (d.z * w))
-                        } else {
-                            Mat3A::ZERO
-                        };
-                        kmat += kb;
-                        wg += grad;
-                        if o == self.owner {
-                            own.push((xb, pair, kb));
+                b.grid.runs_around(cell, |run| {
+                    for wb in &b.packed[run] {
+                        if let Some((acc, kb, grad)) = pair(xi, rho_i, press_i, *wb) {
+                            acc_p += acc;
+                            kmat += kb;
+                            wg += grad;
                         }
                     }
                 });
@@ -178,12 +181,19 @@ impl Load {
                 };
                 let m = p.mass[i];
                 let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
-                for (xb, pair, kb) in own {
-                    // The solid takes the reaction of its pairs' share of the acceleration.
-                    let fb = DVec3::from(Vec3::from((pair - kb * delta) * -m));
-                    f += fb;
-                    t += DVec3::from(Vec3::from(xb - c)).cross(fb);
-                }
+                b.grid.runs_around(cell, |run| {
+                    for (wb, &o) in b.packed[run.clone()].iter().zip(&b.owner[run]) {
+                        if o != self.owner {
+                            continue;
+                        }
+                        if let Some((acc, kb, _)) = pair(xi, rho_i, press_i, *wb) {
+                            // The solid takes the reaction of its pair's share.
+                            let fb = Vec3::from((acc - kb * delta) * -m).as_dvec3();
+                            f += fb;
+                            t += Vec3::from(Vec3A::from_vec4(*wb) - c).as_dvec3().cross(fb);
+                        }
+                    }
+                });
                 (f, t)
             })
             .reduce(|| (DVec3::ZERO, DVec3::ZERO), |a, b| (a.0 + b.0, a.1 + b.1))

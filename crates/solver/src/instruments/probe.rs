@@ -27,7 +27,7 @@
 
 use std::collections::VecDeque;
 
-use glam::{DVec3, Vec3, Vec4};
+use glam::{DVec3, Vec3};
 
 use crate::kernel::Kernel;
 use crate::mac::MacGrid;
@@ -65,8 +65,8 @@ pub struct Probe {
     pub at: Vec3,
     /// Averaging window, seconds (0: none).
     pub filter: f64,
-    /// Wall particles within `2h` of the point: `(x, y, z, ψ)`.
-    walls: Vec<Vec4>,
+    /// The open part of the point's kernel, `1 − Σ_b (ψ_b/ρ0) W_b` (the walls are static).
+    open: f64,
     /// The readings inside the window: `(time, dt, pressure)`.
     window: VecDeque<(f64, f64, f64)>,
     /// The reported pressure, Pa.
@@ -74,20 +74,24 @@ pub struct Probe {
 }
 
 impl Probe {
-    /// The probe `spec` beside the walls of `boundary`.
-    pub fn new(spec: &ProbeSpec, boundary: &Boundary, kernel: &Kernel) -> Self {
+    /// The probe `spec` beside the walls of `boundary`, for a liquid of rest density `rho0`.
+    pub fn new(spec: &ProbeSpec, boundary: &Boundary, kernel: &Kernel, rho0: f32) -> Self {
         let at = Vec3::from(spec.at);
-        let walls = boundary
-            .packed
-            .iter()
-            .filter(|b| (b.truncate() - at).length_squared() < kernel.support2)
-            .copied()
-            .collect();
+        let wall: f32 = (boundary.packed.iter())
+            .map(|b| {
+                let r2 = (b.truncate() - at).length_squared();
+                if r2 < kernel.support2 {
+                    b.w / rho0 * kernel.w(r2.sqrt())
+                } else {
+                    0.0
+                }
+            })
+            .sum();
         Self {
             name: spec.name.clone(),
             at,
             filter: spec.filter.unwrap_or(0.0),
-            walls,
+            open: (1.0 - wall as f64).max(1e-6),
             window: VecDeque::new(),
             value: 0.0,
         }
@@ -98,7 +102,8 @@ impl Probe {
         self.value
     }
 
-    /// Read the pressure after a step of `dt` seconds ending at `time`, carried by `carrier`.
+    /// Read the pressure of the state at `time`, of a step of `dt` seconds (its weight in the
+    /// filter's mean), carried by `carrier`.
     pub fn read(
         &mut self,
         p: &Particles,
@@ -146,20 +151,7 @@ impl Probe {
                 den += vw;
             }
         });
-        let wall: f32 = self
-            .walls
-            .iter()
-            .map(|b| {
-                let r2 = (b.truncate() - x).length_squared();
-                if r2 < k.support2 {
-                    b.w / frame.rho0 * k.w(r2.sqrt())
-                } else {
-                    0.0
-                }
-            })
-            .sum();
-        let open = (1.0 - wall as f64).max(1e-6);
-        if den / open < 0.5 {
+        if den / self.open < 0.5 {
             0.0
         } else {
             num / den

@@ -150,7 +150,7 @@ fn origin(w: &World, stage: Stage) -> (String, usize) {
             Stage::MacStep => (mac_origin(w), 0),
             Stage::Markers => text("mac grid: advect_markers (RK2)", 12),
             Stage::Checks => (checks_origin(w), 0),
-            Stage::Instruments => (probes_origin(w), 0),
+            Stage::Instruments => (instruments_origin(w), 0),
             _ => text("mac grid", 0),
         };
     }
@@ -201,7 +201,7 @@ fn origin(w: &World, stage: Stage) -> (String, usize) {
             0,
         ),
         Stage::Forces => (forces_origin(w), 0),
-        Stage::Instruments => (probes_origin(w), 0),
+        Stage::Instruments => (instruments_origin(w), 0),
         Stage::Xsph => {
             let epsilon = match &spec.effects.viscosity {
                 Some(ViscositySpec::Xsph { epsilon }) => *epsilon,
@@ -324,7 +324,7 @@ fn mac_origin(w: &World) -> String {
 
 /// What the forces stage applies: the script still to start, and whether a live source may
 /// add forces.
-fn probes_origin(w: &World) -> String {
+fn instruments_origin(w: &World) -> String {
     let mut parts: Vec<String> = w
         .probes
         .iter()

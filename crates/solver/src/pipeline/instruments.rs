@@ -1,12 +1,14 @@
 //! [`Stage::Instruments`](crate::stage::Stage::Instruments): the probes and the loads read the
 //! step's state, right after the neighbour pass (the pressures and positions it used).
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
+use crate::instruments::load::{Load, LoadFrame};
 use crate::instruments::probe::{carrier_of, Carrier, Probe, ProbeFrame};
+use crate::scene::Mode;
 
 impl crate::world::World {
-    /// Whether the scene declares an instrument (a probe, a named solid): the step then has
+    /// Whether the scene declares an instrument (a probe, a solid's load): the step then has
     /// [`crate::stage::Stage::Instruments`].
     pub(crate) fn has_instruments(&self) -> bool {
         !self.probes.is_empty() || !self.loads.is_empty()
@@ -14,52 +16,43 @@ impl crate::world::World {
 
     /// [`crate::stage::Stage::Instruments`]: every probe and load reads this step's state.
     pub(crate) fn read_instruments(&mut self) {
+        let walls = super::sph::wall_pressure(self);
+        let mac = self.mac.as_ref().map(|m| &m.grid);
+        // Who carries the liquid at a point: the mode's, and in `mixed` the band's class there.
+        let (mode, coupling) = (self.mode, self.coupling.as_ref());
+        let carrier = |x: Vec3| match (mode, coupling) {
+            (Mode::Mac, _) => Carrier::Grid,
+            (Mode::Mixed, Some(c)) => carrier_of(c.band.class_of(x)),
+            _ => Carrier::Particles,
+        };
         let frame = ProbeFrame {
             kernel: &self.kernel,
             grid: &self.grid,
             rho0: self.tait.rho0,
-            gravity: self.effects.gravity.map_or(Vec3::ZERO, |g| g.g),
-            mac: self.mac.as_ref().map(|m| &m.grid),
+            gravity: walls.gravity,
+            mac,
         };
         let (time, dt) = (self.time, self.dt as f64);
         for probe in &mut self.probes {
-            let carrier = match (self.mode, &self.coupling) {
-                (crate::scene::Mode::Sph, _) => Carrier::Particles,
-                (crate::scene::Mode::Mac, _) => Carrier::Grid,
-                (crate::scene::Mode::Mixed, Some(c)) => carrier_of(c.band.class_of(probe.at)),
-                (crate::scene::Mode::Mixed, None) => Carrier::Particles,
-            };
-            probe.read(&self.particles, &frame, carrier, time, dt);
+            probe.read(&self.particles, &frame, carrier(probe.at), time, dt);
         }
-        let load_frame = crate::instruments::load::LoadFrame {
+        let frame = LoadFrame {
             kernel: &self.kernel,
             grid: &self.grid,
             boundary: &self.boundary,
             rho0: self.tait.rho0,
-            gravity: frame.gravity,
-            press_floor: if self.tait.clamp_negative {
-                0.0
-            } else {
-                f32::NEG_INFINITY
-            },
-            mirror: self.scene.spec.particles.wall_pressure,
-            mac: frame.mac,
-        };
-        let (mode, coupling) = (self.mode, self.coupling.as_ref());
-        let by_grid = |c: DVec3| match (mode, coupling) {
-            (crate::scene::Mode::Mac, _) => true,
-            (crate::scene::Mode::Mixed, Some(cp)) => {
-                carrier_of(cp.band.class_of(c.as_vec3())) == Carrier::Grid
-            }
-            _ => false,
+            walls,
+            mac,
         };
         for load in &mut self.loads {
-            load.read(&self.particles, &load_frame, by_grid);
+            load.read(&self.particles, &frame, |c| {
+                carrier(c.as_vec3()) == Carrier::Grid
+            });
         }
     }
 
-    /// The loads on the scene's named solids.
-    pub fn loads(&self) -> &[crate::instruments::load::Load] {
+    /// The loads on the solids declared with `load = true`.
+    pub fn loads(&self) -> &[Load] {
         &self.loads
     }
 

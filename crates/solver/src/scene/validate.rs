@@ -593,22 +593,31 @@ fn check_sound_speed(
     Ok(())
 }
 
+/// An instrument's `name` (a `kind` such as `gauge`, at `field`): valid, and not one of the
+/// `earlier` names of its kind.
+fn check_instrument_name<'a>(
+    kind: &str,
+    name: &str,
+    mut earlier: impl Iterator<Item = &'a str>,
+    field: &str,
+    loc: &Locator,
+) -> Result<(), SceneError> {
+    let at = format!("{field}.name");
+    if !valid_name(name) {
+        return Err(loc.error(&at, format!("`{name}` is not a valid {kind} name")));
+    }
+    if earlier.any(|o| o == name) {
+        return Err(loc.error(&at, format!("{kind} name `{name}` is used twice")));
+    }
+    Ok(())
+}
+
 /// `[[gauge]]`: names, and positions inside the container.
 fn check_gauges(spec: &SceneSpec, container: Aabb, loc: &Locator) -> Result<(), SceneError> {
     for (i, gs) in spec.gauges.iter().enumerate() {
         let field = format!("gauge[{i}]");
-        if !valid_name(&gs.name) {
-            return Err(loc.error(
-                &format!("{field}.name"),
-                format!("`{}` is not a valid gauge name", gs.name),
-            ));
-        }
-        if spec.gauges[..i].iter().any(|o| o.name == gs.name) {
-            return Err(loc.error(
-                &format!("{field}.name"),
-                format!("gauge name `{}` is used twice", gs.name),
-            ));
-        }
+        let earlier = spec.gauges[..i].iter().map(|o| o.name.as_str());
+        check_instrument_name("gauge", &gs.name, earlier, &field, loc)?;
         let inside = |v: f32, lo: f32, hi: f32| v.is_finite() && v > lo && v < hi;
         if !inside(gs.x, container.min.x, container.max.x) {
             return Err(loc.error(&format!("{field}.x"), "must lie inside the container"));
@@ -631,18 +640,8 @@ fn check_probes(
     let s = spec.particles.spacing;
     for (i, ps) in spec.probes.iter().enumerate() {
         let field = format!("probe[{i}]");
-        if !valid_name(&ps.name) {
-            return Err(loc.error(
-                &format!("{field}.name"),
-                format!("`{}` is not a valid probe name", ps.name),
-            ));
-        }
-        if spec.probes[..i].iter().any(|o| o.name == ps.name) {
-            return Err(loc.error(
-                &format!("{field}.name"),
-                format!("probe name `{}` is used twice", ps.name),
-            ));
-        }
+        let earlier = spec.probes[..i].iter().map(|o| o.name.as_str());
+        check_instrument_name("probe", &ps.name, earlier, &field, loc)?;
         let at = format!("{field}.at");
         if !finite3(ps.at) {
             return Err(loc.error(&at, "must be finite"));
