@@ -1,6 +1,7 @@
 //! The liquid's load on a solid declared with `load = true`: its total force and its torque about
 //! the centre of the solid's bounds, every step, from the same terms that push the liquid. Opt-in
-//! because it costs: 5.3–6.1 ms of a 13–17 ms step in `scenes/bowl_drop.toml`.
+//! because it costs: in `scenes/bowl_drop.toml` with `load = true` on the bowl, 6.2 ms of a
+//! 19.7 ms step (`stage_instruments_ms`, median of 180 steps).
 //!
 //! Where particles carry the liquid, the reaction of the walls' pressure term on every
 //! SPH-treated particle `i` near a wall particle `b` of the solid ([`crate::sph::boundary`]):
