@@ -243,6 +243,19 @@ fn wall_friction_on_an_unknown_wall_is_named_with_its_line() {
 }
 
 #[test]
+fn wall_friction_on_a_solid_the_scene_lacks_names_the_solids_it_has() {
+    let text = with_probes(&[]).replace(
+        "[effects]",
+        "[effects]\nwall_friction = { alpha = 0.1, walls = [\"y_min\", \"rok\"] }",
+    );
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.field, "effects.wall_friction.walls", "{e}");
+    assert_eq!(e.line, Some(common::line_of(&text, "wall_friction")), "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("`rok`") && msg.contains("rock"), "{msg}");
+}
+
+#[test]
 fn wall_friction_naming_no_wall_is_refused() {
     let text = GOOD.replace(
         "[effects]",

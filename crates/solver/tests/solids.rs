@@ -167,11 +167,14 @@ fn water_at_rest_in_a_vessel_tilted_30_degrees_stays_level() {
 /// `g·sin θ` within 3 % over its first 0.2 s (a quadratic fitted to its position along the
 /// plane, sampled every 5 ms), whatever its spreading: no wall force has a part along a
 /// frictionless plane. Open: it slides 5.4 % slow (4.638 m/s² against 4.905), 11.6 % with
-/// `wall_pressure = "hydrostatic"`: a wall particle takes the fluid particle's pressure
-/// extrapolated along `g`, whose part along the plane a freely sliding liquid does not have, so
-/// the walls push it uphill; the gradient mirror's departure takes back half of that.
+/// `wall_pressure = "hydrostatic"`. A freely sliding liquid has no pressure gradient along the
+/// plane, so the walls' departure from `g` along it must be gravity's whole part there,
+/// `0.5 g`, which is `WallPressure::ALONG_MAX`: the pass's estimate, noisy about that value,
+/// is clipped on one side, and the walls push the block uphill. With the cap at `1 g` it
+/// slides 1.9 % slow, but then the mixed dam break over a cylinder trips the energy check at
+/// its 28th step and the tilted vessel's pressure at depth reads +5.8 % (+2.7 % now).
 #[test]
-#[ignore = "open: the walls' pressure mirror holds a sliding liquid back (-5.4 %); docs/validation.md, Solids of any shape"]
+#[ignore = "open: the walls' departure cap holds a sliding liquid back (-5.4 %); docs/validation.md, Solids of any shape"]
 fn a_block_on_a_frictionless_incline_slides_at_g_sin_theta() {
     let theta = 30f64.to_radians();
     let mut t = tank([1.0, 0.7, 0.04], 0.01)

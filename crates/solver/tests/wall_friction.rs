@@ -58,3 +58,30 @@ fn explain_names_the_walls_the_friction_acts_on() {
     let every = with("wall_friction = { alpha = 0.2 }");
     assert!(every.ends_with("on every wall"), "{every}");
 }
+
+#[test]
+fn friction_on_a_named_solid_acts_on_that_solids_particles_alone() {
+    let text = scene().replace(
+        "gravity = {}",
+        "gravity = {}\nwall_friction = { alpha = 0.2, walls = [\"rock\"] }",
+    )
+        + "\n[[solid]]\nname = \"step\"\nmin = [0.12, 0.0, 0.0]\nmax = [0.16, 0.04, 0.1]\n\
+         \n[[solid]]\nname = \"rock\"\nsphere = { center = [0.15, 0.12, 0.05], radius = 0.03 }\n";
+    let world = common::world_from(&text);
+    let b = world.boundary();
+    let of = |owner: u16| (0..b.len()).filter(move |&k| b.owner[k] == owner);
+    let rock = of(2).count();
+    assert!(
+        rock > 0 && of(1).count() > 0,
+        "both solids have wall particles"
+    );
+    assert!(
+        of(2).all(|k| b.rough[k]),
+        "every particle of the rock is rough"
+    );
+    assert_eq!(
+        b.rough.iter().filter(|&&r| r).count(),
+        rock,
+        "no particle of the step or the container is rough"
+    );
+}

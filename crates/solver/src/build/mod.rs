@@ -238,7 +238,8 @@ impl World {
         let layout = CellLayout::covering_support(domain, kernel.support, CELLS_PER_SUPPORT);
         let mut boundary = Boundary::sample(&walls, s, kernel.support, mass, layout);
         if let Some(f) = &spec.effects.wall_friction {
-            boundary.set_rough(|p| f.acts_at(p, &container));
+            let names: Vec<&str> = walls.solids.iter().map(|s| s.name.as_str()).collect();
+            boundary.set_rough(|p, owner| f.acts_at(p, owner, &container, &names));
         }
         let frame = crate::gauge::GaugeFrame {
             kernel: &kernel,

@@ -540,15 +540,16 @@ pub struct WallFrictionSpec {
     /// Dimensionless `α`, in [0, 1]. Default 0.02.
     #[serde(default = "default_alpha")]
     pub alpha: f32,
-    /// The walls it acts on: container faces (`"x_min"` … `"z_max"`, `"y_min"` the floor) and
-    /// `"solids"` (every static box). Default: all of them.
+    /// The walls it acts on: container faces (`"x_min"` … `"z_max"`, `"y_min"` the floor),
+    /// `"solids"` (every solid) and solids by name. Default: all of them.
     #[serde(default)]
     pub walls: Option<Vec<RoughWall>>,
 }
 
-/// A wall that [`WallFrictionSpec`] may act on.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
+/// A wall that [`WallFrictionSpec`] may act on, as the scene spells it: a container face's
+/// name, `"solids"`, or any other word, a solid's name (checked against the scene's solids).
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(from = "String")]
 pub enum RoughWall {
     XMin,
     XMax,
@@ -556,12 +557,33 @@ pub enum RoughWall {
     YMax,
     ZMin,
     ZMax,
+    /// Every solid.
     Solids,
+    /// The solid of this name.
+    Solid(String),
+}
+
+impl From<String> for RoughWall {
+    fn from(word: String) -> Self {
+        match word.as_str() {
+            "x_min" => RoughWall::XMin,
+            "x_max" => RoughWall::XMax,
+            "y_min" => RoughWall::YMin,
+            "y_max" => RoughWall::YMax,
+            "z_min" => RoughWall::ZMin,
+            "z_max" => RoughWall::ZMax,
+            "solids" => RoughWall::Solids,
+            _ => RoughWall::Solid(word),
+        }
+    }
 }
 
 impl RoughWall {
+    /// The container faces' names, as the scene spells them.
+    pub const FACES: [&'static str; 6] = ["x_min", "x_max", "y_min", "y_max", "z_min", "z_max"];
+
     /// The name the scene file spells.
-    pub fn name(self) -> &'static str {
+    pub fn name(&self) -> &str {
         match self {
             RoughWall::XMin => "x_min",
             RoughWall::XMax => "x_max",
@@ -570,18 +592,27 @@ impl RoughWall {
             RoughWall::ZMin => "z_min",
             RoughWall::ZMax => "z_max",
             RoughWall::Solids => "solids",
+            RoughWall::Solid(name) => name,
         }
     }
 }
 
 impl WallFrictionSpec {
-    /// Whether the friction acts on the wall particle at `p`: beyond a listed face of
-    /// `container` (a corner's particle lies beyond two or three), or inside a solid when
-    /// `"solids"` is listed.
-    pub fn acts_at(&self, p: glam::Vec3, container: &crate::geometry::Aabb) -> bool {
+    /// Whether the friction acts on the wall particle at `p` that belongs to `owner` (0 the
+    /// container, `k + 1` the solid `k` of `solids`, the run's solid names in order): beyond a
+    /// listed face of `container` (a corner's particle lies beyond two or three), or of a
+    /// listed solid, or of any solid when `"solids"` is listed.
+    pub fn acts_at(
+        &self,
+        p: glam::Vec3,
+        owner: u16,
+        container: &crate::geometry::Aabb,
+        solids: &[&str],
+    ) -> bool {
         let Some(walls) = &self.walls else {
             return true;
         };
+        let solid = (owner as usize).checked_sub(1).map(|k| solids[k]);
         walls.iter().any(|w| match w {
             RoughWall::XMin => p.x <= container.min.x,
             RoughWall::XMax => p.x >= container.max.x,
@@ -589,7 +620,8 @@ impl WallFrictionSpec {
             RoughWall::YMax => p.y >= container.max.y,
             RoughWall::ZMin => p.z <= container.min.z,
             RoughWall::ZMax => p.z >= container.max.z,
-            RoughWall::Solids => container.contains_strict(p, 0.0),
+            RoughWall::Solids => solid.is_some(),
+            RoughWall::Solid(name) => solid == Some(name.as_str()),
         })
     }
 }

@@ -90,7 +90,7 @@ pub fn validate(spec: &SceneSpec, loc: &Locator, base: &Path) -> Result<Vec<Decl
     let solids = check_solids(spec, container, loc, base)?;
     let reach = check_blocks(spec, container, &solids, loc)?;
     check_time(&spec.time, loc)?;
-    let g = check_effects(spec, loc)?;
+    let g = check_effects(spec, &solids, loc)?;
     check_sound_speed(spec, container, reach, g, loc)?;
     check_gauges(spec, container, loc)?;
     check_probes(spec, container, &solids, loc)?;
@@ -510,7 +510,7 @@ fn check_time(t: &TimeParams, loc: &Locator) -> Result<(), SceneError> {
 }
 
 /// `[effects]`: gravity, viscosity, surface tension, wall friction; returns `|g|`, m/s².
-fn check_effects(spec: &SceneSpec, loc: &Locator) -> Result<f32, SceneError> {
+fn check_effects(spec: &SceneSpec, solids: &[Declared], loc: &Locator) -> Result<f32, SceneError> {
     let mut g = 0.0;
     if let Some(gr) = &spec.effects.gravity {
         if !finite3(gr.acceleration) || Vec3::from(gr.acceleration).length() > 1000.0 {
@@ -558,6 +558,26 @@ fn check_effects(spec: &SceneSpec, loc: &Locator) -> Result<f32, SceneError> {
             return Err(loc.error(
                 "effects.wall_friction.walls",
                 "names no wall: list at least one (\"y_min\" for the floor) or leave it out for every wall",
+            ));
+        }
+        let unknown = (f.walls.iter().flatten()).find_map(|w| match w {
+            RoughWall::Solid(name) if !solids.iter().any(|d| d.name == *name) => Some(name),
+            _ => None,
+        });
+        if let Some(name) = unknown {
+            let solids: Vec<&str> = solids.iter().map(|d| d.name.as_str()).collect();
+            return Err(loc.error(
+                "effects.wall_friction.walls",
+                format!(
+                    "`{name}` is no wall of the scene: name a container face ({}), \"solids\" \
+                     for every solid, or a solid ({})",
+                    RoughWall::FACES.join(", "),
+                    if solids.is_empty() {
+                        "the scene has none".to_string()
+                    } else {
+                        solids.join(", ")
+                    }
+                ),
             ));
         }
     }

@@ -158,12 +158,13 @@ impl Boundary {
         }
     }
 
-    /// Mark where wall friction acts: at the wall particles at which `acts(position)` holds.
-    pub fn set_rough(&mut self, acts: impl Fn(Vec3) -> bool + Sync) {
+    /// Mark where wall friction acts: at the wall particles at which `acts(position, owner)`
+    /// holds (`owner` as in [`Boundary::owner`]).
+    pub fn set_rough(&mut self, acts: impl Fn(Vec3, u16) -> bool + Sync) {
         self.rough
             .par_iter_mut()
-            .zip(self.packed.par_iter())
-            .for_each(|(r, p)| *r = acts(p.truncate()));
+            .zip(self.packed.par_iter().zip(self.owner.par_iter()))
+            .for_each(|(r, (p, &owner))| *r = acts(p.truncate(), owner));
     }
 
     pub fn len(&self) -> usize {
