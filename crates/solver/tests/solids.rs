@@ -172,7 +172,7 @@ fn water_at_rest_in_a_vessel_tilted_30_degrees_stays_level() {
 /// `0.5 g`, which is `WallPressure::ALONG_MAX`: the pass's estimate, noisy about that value,
 /// is clipped on one side, and the walls push the block uphill. With the cap at `1 g` it
 /// slides 1.9 % slow, but then the mixed dam break over a cylinder trips the energy check at
-/// its 28th step and the tilted vessel's pressure at depth reads +5.8 % (+2.7 % now).
+/// its 28th step (the departure does work the walls' continuity term does not pay for).
 #[test]
 #[ignore = "open: the walls' departure cap holds a sliding liquid back (-5.4 %); docs/validation.md, Solids of any shape"]
 fn a_block_on_a_frictionless_incline_slides_at_g_sin_theta() {
