@@ -565,22 +565,25 @@ pub enum RoughWall {
 
 impl From<String> for RoughWall {
     fn from(word: String) -> Self {
-        match word.as_str() {
-            "x_min" => RoughWall::XMin,
-            "x_max" => RoughWall::XMax,
-            "y_min" => RoughWall::YMin,
-            "y_max" => RoughWall::YMax,
-            "z_min" => RoughWall::ZMin,
-            "z_max" => RoughWall::ZMax,
-            "solids" => RoughWall::Solids,
-            _ => RoughWall::Solid(word),
+        if word == RoughWall::Solids.name() {
+            return RoughWall::Solids;
         }
+        (RoughWall::FACES.into_iter())
+            .find(|face| face.name() == word)
+            .unwrap_or(RoughWall::Solid(word))
     }
 }
 
 impl RoughWall {
-    /// The container faces' names, as the scene spells them.
-    pub const FACES: [&'static str; 6] = ["x_min", "x_max", "y_min", "y_max", "z_min", "z_max"];
+    /// The container's six faces.
+    pub const FACES: [RoughWall; 6] = [
+        RoughWall::XMin,
+        RoughWall::XMax,
+        RoughWall::YMin,
+        RoughWall::YMax,
+        RoughWall::ZMin,
+        RoughWall::ZMax,
+    ];
 
     /// The name the scene file spells.
     pub fn name(&self) -> &str {

@@ -571,7 +571,7 @@ fn check_effects(spec: &SceneSpec, solids: &[Declared], loc: &Locator) -> Result
                 format!(
                     "`{name}` is no wall of the scene: name a container face ({}), \"solids\" \
                      for every solid, or a solid ({})",
-                    RoughWall::FACES.join(", "),
+                    RoughWall::FACES.map(|f| f.name().to_string()).join(", "),
                     if solids.is_empty() {
                         "the scene has none".to_string()
                     } else {
