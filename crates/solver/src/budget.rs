@@ -40,7 +40,7 @@ const RISING: f64 = 0.5;
 const SCALE_FLOOR_MACH: f64 = 0.01;
 
 /// The energy a run started with and what it has been given since.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct EnergyBudget {
     /// `E0`, J.
     start: f64,

@@ -9,6 +9,7 @@
 
 pub mod budget;
 pub mod build;
+pub mod checkpoint;
 pub mod control;
 pub mod coupling;
 pub mod effects;

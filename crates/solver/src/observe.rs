@@ -118,6 +118,9 @@ pub struct Layers {
 /// One output frame: a snapshot of every particle, owned so it can cross a thread.
 #[derive(Clone, Debug, Default)]
 pub struct Frame {
+    /// The frame's number in its run, from 0 at the run's start (a resumed run goes on
+    /// counting).
+    pub index: u64,
     pub step: u64,
     /// Simulated time, seconds.
     pub time: f64,

@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::checkpoint::{CheckpointError, CheckpointPlan, RunPoint};
 use crate::control::{self, Controller, Gate};
 use crate::mac::{CellKind, MacGrid};
 use crate::metrics;
@@ -25,6 +26,11 @@ pub struct RunOptions {
     pub steps: Option<u64>,
     /// Set from outside (Ctrl-C) to stop after the current step.
     pub stop: Option<Arc<AtomicBool>>,
+    /// Carry on a run from its place in its output (a resumed checkpoint's); by default the
+    /// output starts with frame 0 now.
+    pub start: Option<RunPoint>,
+    /// Write checkpoints as the run goes.
+    pub checkpoints: Option<CheckpointPlan>,
 }
 
 /// Why a run ended.
@@ -51,6 +57,8 @@ pub struct RunSummary {
 pub enum RunError {
     BlowUp(BlowUp),
     Observer(anyhow::Error),
+    /// A checkpoint could not be written; the run stopped with its outputs finished.
+    Checkpoint(CheckpointError),
 }
 
 impl std::fmt::Display for RunError {
@@ -58,6 +66,7 @@ impl std::fmt::Display for RunError {
         match self {
             RunError::BlowUp(b) => write!(f, "{b}"),
             RunError::Observer(e) => write!(f, "output failed: {e:#}"),
+            RunError::Checkpoint(e) => write!(f, "checkpoint failed: {e}"),
         }
     }
 }
@@ -155,6 +164,7 @@ fn readings(world: &World) -> Readings {
 pub fn frame(world: &World, with_velocities: bool) -> Frame {
     let p = &world.particles;
     Frame {
+        index: 0,
         step: world.step,
         time: world.time,
         positions: p.x.iter().map(|x| x.to_array()).collect(),
@@ -285,8 +295,14 @@ fn run_inner(
     let wants_grid = observers.iter().any(|o| o.wants_grid_slice());
     let wants_metrics = observers.iter().any(|o| o.wants_metrics());
     let frame_dt = 1.0 / world.scene.spec.output.fps;
-    let mut next_frame = world.time;
+    let point = opts.start.unwrap_or(RunPoint {
+        next_frame: world.time,
+        frames: 0,
+    });
+    let mut next_frame = point.next_frame;
+    let mut index = point.frames;
     let mut frames = 0u64;
+    let mut next_checkpoint = (opts.checkpoints.as_ref()).map(|c| c.next_after(world.time));
 
     let start = Instant::now();
     let start_step = world.step;
@@ -294,6 +310,8 @@ fn run_inner(
     loop {
         if wants_frames && world.time + 1e-12 >= next_frame {
             let mut f = frame(world, wants_velocities);
+            f.index = index;
+            index += 1;
             if wants_grid {
                 f.grid = world.mac_grid().map(|g| grid_slice(g, world.tait.rho0));
             }
@@ -309,6 +327,17 @@ fn run_inner(
                 next_frame += frame_dt;
             }
         }
+        let here = RunPoint {
+            next_frame,
+            frames: index,
+        };
+        if let (Some(plan), Some(due)) = (&opts.checkpoints, next_checkpoint.as_mut()) {
+            if world.time + 1e-12 >= *due {
+                write_checkpoint(world, plan, here, observers)?;
+                *due = plan.next_after(world.time);
+            }
+        }
+        control.set_checkpoints(opts.checkpoints.clone(), here);
         if world.time >= until - 1e-12 || world.step - start_step >= max_steps {
             break;
         }
@@ -367,6 +396,26 @@ fn run_inner(
         frames,
         ending,
     })
+}
+
+/// Write the checkpoint `plan` names for this step and mark it in every observer's log.
+fn write_checkpoint(
+    world: &World,
+    plan: &CheckpointPlan,
+    here: RunPoint,
+    observers: &mut [&mut dyn Observer],
+) -> Result<(), RunError> {
+    let path = plan.path(world);
+    let bytes = (world.write_checkpoint(&path, here)).map_err(RunError::Checkpoint)?;
+    let text = format!(
+        "checkpoint {} ({:.1} MB)",
+        path.display(),
+        bytes as f64 / 1e6
+    );
+    for o in observers.iter_mut() {
+        o.log(world.step, world.time, LogLevel::Info, &text);
+    }
+    Ok(())
 }
 
 /// Hand the log lines of the commands and of the step (forces started and ended) to every

@@ -41,6 +41,8 @@ pub enum Command {
     Select { name: String, region: Region },
     /// Sets, active forces, parameters.
     List,
+    /// Write a checkpoint of the world now (into the run's checkpoint folder).
+    Checkpoint,
     /// End the run before the next step; outputs are finished.
     Quit,
     /// The command summary (answered by the source, never queued).
@@ -62,7 +64,7 @@ impl std::error::Error for ParseError {}
 pub const HELP: &str = "commands: force SET [accel|newton] X Y Z [for SECONDS] (accel: m/s², \
 the default; newton: N over the set's mass) | stop [SET] | pause | resume | step [N] | \
 set PARAM VALUE | select NAME box X0 Y0 Z0 X1 Y1 Z1 | select NAME sphere CX CY CZ R | list | \
-help | quit";
+checkpoint | help | quit";
 
 fn err<T>(msg: impl Into<String>) -> Result<T, ParseError> {
     Err(ParseError(msg.into()))
@@ -226,6 +228,7 @@ impl Command {
                 Command::Select { name, region }
             }
             "list" => Command::List,
+            "checkpoint" => Command::Checkpoint,
             "quit" => Command::Quit,
             "help" => Command::Help,
             other => return err(format!("unknown command `{other}` (`help` lists them)")),

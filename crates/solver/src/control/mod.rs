@@ -44,6 +44,7 @@ use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TryRecvError, TrySen
 pub use crate::params::Param;
 pub use command::{Command, ParseError, Push, Region, Until};
 
+use crate::checkpoint::{CheckpointPlan, RunPoint};
 use crate::observe::{LogLevel, LogLine};
 use crate::sets;
 use crate::world::World;
@@ -178,6 +179,8 @@ pub struct Controller {
     step_credit: u64,
     quit: bool,
     log: Vec<LogLine>,
+    /// Where the `checkpoint` command writes, and the run's place in its output now.
+    checkpoints: Option<(CheckpointPlan, RunPoint)>,
 }
 
 impl Controller {
@@ -197,6 +200,12 @@ impl Controller {
     }
 
     /// Drop the inbox: sources are told the run has ended.
+    /// Where the `checkpoint` command writes (none: it is refused), and the run's place in its
+    /// output before the next step.
+    pub fn set_checkpoints(&mut self, plan: Option<CheckpointPlan>, here: RunPoint) {
+        self.checkpoints = plan.map(|p| (p, here));
+    }
+
     pub fn close(&mut self) {
         self.inbox = None;
     }
@@ -275,6 +284,24 @@ impl Controller {
             }
             Command::Select { name, region } => world.select(name, region),
             Command::List => Ok(self.list(world)),
+            Command::Checkpoint => {
+                let Some((plan, here)) = &self.checkpoints else {
+                    return Err("this run writes no checkpoints (start it with \
+                                --checkpoint-dir DIR)"
+                        .into());
+                };
+                let path = plan.path(world);
+                let bytes = world
+                    .write_checkpoint(&path, *here)
+                    .map_err(|e| e.to_string())?;
+                Ok(format!(
+                    "checkpoint {} at step {}, t = {} s ({:.1} MB)",
+                    path.display(),
+                    world.step_count(),
+                    world.time(),
+                    bytes as f64 / 1e6
+                ))
+            }
             Command::Quit => {
                 self.quit = true;
                 Ok(format!(

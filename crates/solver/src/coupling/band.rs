@@ -83,7 +83,7 @@ pub struct Readings<'a> {
 const NONE: u32 = u32::MAX;
 
 /// The per-column drops of the band and the state of their rules.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Band {
     layout: Layout,
     /// Columns along x and z.

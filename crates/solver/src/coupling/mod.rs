@@ -138,7 +138,7 @@ impl MacState {
 
 /// State of the coupling in a mixed run: the layout, the nodes, the class lists of this step and
 /// their scratch, reused so a step allocates nothing once warm.
-#[derive(Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Coupling {
     /// The band's limit per column (flat at `l`, or following the surface).
     pub band: band::Band,

@@ -33,7 +33,7 @@ use crate::sph::grid::{CellLayout, NeighbourGrid};
 use crate::sph::Gathered;
 
 /// One node: a cell of the grid that is prescribed while its column's node row is at or under it.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Node {
     /// The cell `(i, j, k)` (1-based, as the grid counts).
     pub cell: [usize; 3],
@@ -44,7 +44,7 @@ pub struct Node {
 }
 
 /// The nodes and their last values.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Nodes {
     /// Per column (`i + nx·k`, 0-based), rows `1 ..= j` bottom up.
     pub nodes: Vec<Node>,

@@ -29,7 +29,7 @@ use crate::mac::{CellKind, MacGrid};
 use crate::scene::layout::Layout;
 
 /// The per-column surface heights and their scratch.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceHeights {
     /// Per column (`i + nx·k`, 0-based): the free surface's height, metres.
     pub heights: Vec<f32>,

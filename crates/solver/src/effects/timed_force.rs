@@ -24,7 +24,7 @@ use crate::particles::{ParticleClass, Particles};
 pub const MAX_ACCEL: f32 = 1000.0;
 
 /// What a force is given as.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Push {
     /// An acceleration of every particle of the set, m/s² (added to gravity).
     Accel(Vec3),
@@ -34,7 +34,7 @@ pub enum Push {
 }
 
 /// When a force ends.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Until {
     /// When stopped (`stop SET`) or replaced by another force on the set.
     Stopped,
@@ -44,7 +44,7 @@ pub enum Until {
     At(f64),
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimedForce {
     /// Name of the particle set it pushes.
     pub set: String,
@@ -64,7 +64,7 @@ impl TimedForce {
 }
 
 /// A force of the scene's `[[force]]` script, waiting for its start.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Scripted {
     /// Simulated time it starts, seconds.
     pub start: f64,
@@ -75,7 +75,7 @@ pub struct Scripted {
 
 /// The forces a run holds: the script still to start, the active forces (at most one per set, in
 /// set order) and the grid push's scratch.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Forces {
     script: std::collections::VecDeque<Scripted>,
     active: Vec<TimedForce>,

@@ -53,10 +53,12 @@ mod multigrid;
 mod params;
 mod poisson;
 mod projection;
+mod saved;
 mod system;
 mod topology;
 
 pub use params::{MacParamError, MacParams, PoissonSolver, WallKind, WallOverrides};
+pub use saved::GridState;
 
 use crate::geometry::Aabb;
 use glam::DVec3;
@@ -66,7 +68,7 @@ use std::fmt;
 use std::time::Instant;
 
 /// What a cell of the grid is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum CellKind {
     /// An unknown of the flow.
     Fluid,
@@ -142,7 +144,7 @@ pub struct MacStepStats {
 }
 
 /// What a prescribed cell gives the grid ([`MacGrid::set_prescribed`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Prescription {
     /// Velocity at the cell's centre, m/s. A face between two prescribed cells takes the average
     /// of theirs.
@@ -170,14 +172,14 @@ impl Prescription {
 }
 
 /// A prescribed cell and its given values.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub(crate) struct PrescribedCell {
     pub n: usize,
     pub value: Prescription,
 }
 
 /// Ghost face refreshed for interpolation: mirror of the listed unknown/given faces.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub(crate) struct GhostFace {
     pub n: u32,
     pub cnt: u8,
@@ -186,7 +188,7 @@ pub(crate) struct GhostFace {
 }
 
 /// Solid cell next to non-solid cells; its pressure is extrapolated from them.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub(crate) struct GhostCell {
     pub n: u32,
     pub cnt: u8,

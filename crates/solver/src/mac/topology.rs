@@ -50,6 +50,12 @@ impl MacGrid {
         self.build_faces();
         self.build_prescribed();
         self.build_ghost_lists();
+        self.build_system();
+        self.fill_ghosts();
+    }
+
+    /// The pressure equation's structure from the cell flags.
+    pub(crate) fn build_system(&mut self) {
         if self.velocity_interface {
             // Prescribed cells impose velocity: the pressure equation sees them as walls.
             let kind: Vec<CellKind> = self
@@ -64,7 +70,6 @@ impl MacGrid {
         } else {
             self.poisson.build(&self.kind);
         }
-        self.fill_ghosts();
     }
 
     fn build_faces(&mut self) {

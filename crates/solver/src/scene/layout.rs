@@ -36,7 +36,7 @@ use crate::solid::Declared;
 const ROW_SLACK: f64 = 1e-4;
 
 /// The layer heights and the mesh of a mixed run.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Layout {
     /// Initial free surface: the top of the highest box block standing on the floor, metres.
     pub surface: f32,

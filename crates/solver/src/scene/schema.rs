@@ -90,7 +90,7 @@ pub struct MixedParams {
 /// towards them), its limit, its bands and its grid's top drop one whole cell; where the
 /// liquid has covered the cell above the nodes again for `hold` seconds, they rise one cell.
 /// Neighbouring columns differ by at most one cell.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FollowParams {
     /// How far a column's limit may drop below `l`, metres; whole MAC cells, rounded down.

@@ -19,7 +19,7 @@ use crate::geometry::Aabb;
 pub const CELLS_PER_SUPPORT: i32 = 2;
 
 /// Cell layout shared by every grid of a world (fluid, boundary, gauges).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct CellLayout {
     /// Lower corner of cell (0, 0, 0), metres.
     pub origin: Vec3,
