@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 use macsph::export::{self, ExportArgs, ExportObserver};
 use macsph::panel;
 use macsph::stream::{self, StreamArgs};
+use macsph_solver::checkpoint::{Checkpoint, CheckpointError, CheckpointPlan, RunPoint};
 use macsph_solver::control;
 use macsph_solver::metrics::CsvObserver;
 use macsph_solver::observe::Observer;
@@ -35,6 +36,8 @@ struct Cli {
 enum Command {
     /// Run a scene.
     Run(RunArgs),
+    /// Continue a run from a checkpoint, as if it had never stopped.
+    Resume(ResumeArgs),
     /// Validate a scene and print what a run would do.
     Check {
         /// The scene file (TOML).
@@ -89,6 +92,27 @@ struct RunArgs {
     /// Solver mode (default: the scene's `mode`).
     #[arg(long, value_parser = mode_parser())]
     mode: Option<Mode>,
+    /// Branch: start from this checkpoint's particles, grid and band under the scene given,
+    /// which may change the effects, forces, gauges, probes, output and time, not what the
+    /// world is made of (docs/checkpoints.md).
+    #[arg(long, value_name = "CHECKPOINT")]
+    from: Option<PathBuf>,
+    #[command(flatten)]
+    go: GoArgs,
+}
+
+#[derive(clap::Args)]
+struct ResumeArgs {
+    /// The checkpoint file (`.ckpt`, from `run --checkpoint-every` or the `checkpoint`
+    /// command).
+    checkpoint: PathBuf,
+    #[command(flatten)]
+    go: GoArgs,
+}
+
+/// How long a run goes, what it writes and how it is directed.
+#[derive(clap::Args)]
+struct GoArgs {
     /// Simulated time to stop at, seconds (default: the scene's `time.end`).
     #[arg(long, value_name = "SECONDS")]
     until: Option<f64>,
@@ -131,6 +155,14 @@ struct RunArgs {
     export: Option<PathBuf>,
     #[command(flatten)]
     export_args: ExportArgs,
+    /// Write a checkpoint every this many seconds of simulated time (into --checkpoint-dir).
+    #[arg(long, value_name = "SECONDS", help_heading = "Checkpoints")]
+    checkpoint_every: Option<f64>,
+    /// The folder checkpoints go in, `<scene>_<step:08>.ckpt` (made if missing; default
+    /// `checkpoints` when --checkpoint-every is given). With it alone, the `checkpoint`
+    /// command writes one on demand.
+    #[arg(long, value_name = "DIR", help_heading = "Checkpoints")]
+    checkpoint_dir: Option<PathBuf>,
 }
 
 /// `--mode`: one of the solver's modes, listed in the help.
@@ -140,13 +172,17 @@ fn mode_parser() -> impl clap::builder::TypedValueParser<Value = Mode> {
         .try_map(|s| s.parse::<Mode>())
 }
 
-fn load(path: &Path, mode: Option<Mode>) -> anyhow::Result<World> {
+fn load_scene(path: &Path, mode: Option<Mode>) -> anyhow::Result<Scene> {
     let mut scene = Scene::load(path)?;
     if let Some(m) = mode {
         scene.spec.mode = m;
         scene.revalidate()?;
     }
-    Ok(World::new(scene)?)
+    Ok(scene)
+}
+
+fn load(path: &Path, mode: Option<Mode>) -> anyhow::Result<World> {
+    Ok(World::new(load_scene(path, mode)?)?)
 }
 
 fn check(path: &Path, mode: Option<Mode>) -> anyhow::Result<()> {
@@ -231,7 +267,79 @@ fn watch_ctrl_c(stop: Arc<AtomicBool>) -> anyhow::Result<()> {
 }
 
 fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
-    let mut world = load(&args.scene, args.mode)?;
+    let Some(from) = &args.from else {
+        return drive(
+            load(&args.scene, args.mode)?,
+            Start::Fresh,
+            &args.go,
+            &args.scene,
+        );
+    };
+    let scene = load_scene(&args.scene, args.mode)?;
+    let checkpoint = open_checkpoint(from).map_err(|e| anyhow::anyhow!("--from: {e:#}"))?;
+    let at = checkpoint.run_point();
+    let world = (checkpoint.branch(scene))
+        .map_err(|e| anyhow::anyhow!("--from {}: {e}", from.display()))?;
+    // The branch's output starts with a frame now (numbered as the original's frame here when
+    // it had one), then keeps the original's frame times.
+    let start = RunPoint {
+        frames: at.frames - u64::from(at.frame_here && at.frames > 0),
+        ..at
+    };
+    drive(world, Start::Branch(start), &args.go, &args.scene)
+}
+
+fn resume(args: &ResumeArgs) -> anyhow::Result<()> {
+    let path = &args.checkpoint;
+    let checkpoint = open_checkpoint(path)?;
+    let start = checkpoint.run_point();
+    let world = (checkpoint.resume()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    drive(world, Start::Resume(start), &args.go, path)
+}
+
+/// Read and check a checkpoint; the error names the file.
+fn open_checkpoint(path: &Path) -> anyhow::Result<Checkpoint> {
+    Checkpoint::read(path).map_err(|e| match e {
+        e @ CheckpointError::Io { .. } => anyhow::anyhow!("{e}"),
+        e => anyhow::anyhow!("{}: {e}", path.display()),
+    })
+}
+
+/// The checkpoint plan the arguments give, its folder made; none without either flag.
+fn checkpoint_plan(args: &GoArgs) -> anyhow::Result<Option<CheckpointPlan>> {
+    let every = match args.checkpoint_every {
+        Some(e) if !(e > 0.0 && e.is_finite()) => {
+            anyhow::bail!("--checkpoint-every must be a positive number of seconds, got {e}")
+        }
+        Some(e) => e,
+        None if args.checkpoint_dir.is_some() => f64::INFINITY,
+        None => return Ok(None),
+    };
+    let dir = (args.checkpoint_dir.clone()).unwrap_or_else(|| PathBuf::from("checkpoints"));
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| anyhow::anyhow!("--checkpoint-dir {}: {e}", dir.display()))?;
+    Ok(Some(CheckpointPlan { every, dir }))
+}
+
+/// Run `world` with the outputs and controls `args` ask for; `source` names the run in
+/// messages.
+/// Where a run's output starts.
+enum Start {
+    /// At frame 0, now.
+    Fresh,
+    /// Where a checkpoint's run left its output.
+    Resume(RunPoint),
+    /// With a frame now, then at the checkpoint's run's frame times.
+    Branch(RunPoint),
+}
+
+fn drive(mut world: World, start: Start, args: &GoArgs, source: &Path) -> anyhow::Result<()> {
+    let (start, branch) = match start {
+        Start::Fresh => (None, false),
+        Start::Resume(at) => (Some(at), false),
+        Start::Branch(at) => (Some(at), true),
+    };
+    let checkpoints = checkpoint_plan(args)?;
     // Open every output before the first step, so a bad path costs nothing.
     let mut outputs: Vec<Box<dyn Observer>> = Vec::new();
     let export = match &args.export {
@@ -257,11 +365,11 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
     if let Some(o) = recorder {
         outputs.push(Box::new(o));
     }
-    if outputs.is_empty() {
+    if outputs.is_empty() && checkpoints.is_none() {
         eprintln!(
             "warning: {}: no output asked for, so the run keeps nothing; give --save FILE.rrd, \
              --serve, --connect, --spawn, --export DIR or --metrics FILE.csv",
-            args.scene.display()
+            source.display()
         );
     }
     // Live control: the console, the TCP port and the panel feed one channel the run drains
@@ -335,6 +443,9 @@ fn run_scene(args: &RunArgs) -> anyhow::Result<()> {
         until: args.until,
         steps: args.steps,
         stop: Some(stop),
+        start,
+        checkpoints,
+        frame_at_start: branch,
     };
     let mut observers: Vec<&mut dyn Observer> = outputs
         .iter_mut()
@@ -450,6 +561,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(args) => run_scene(args),
+        Command::Resume(args) => resume(args),
         Command::Check { scene, mode } => check(scene, *mode),
         Command::Explain { scene, mode } => {
             load(scene, *mode).and_then(|world| emit(&world.plan().to_string()))

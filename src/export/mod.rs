@@ -311,7 +311,6 @@ pub struct ExportObserver {
     recycle: Option<Receiver<Particles>>,
     thread: Option<JoinHandle<anyhow::Result<()>>>,
     counters: Arc<Counters>,
-    next_frame: u64,
     report: bool,
 }
 
@@ -332,7 +331,6 @@ impl ExportObserver {
             recycle: None,
             thread: None,
             counters: Arc::default(),
-            next_frame: 0,
             report: false,
         })
     }
@@ -427,8 +425,8 @@ impl Observer for ExportObserver {
             .as_ref()
             .and_then(|r| r.try_recv().ok())
             .unwrap_or_default();
-        p.fill(self.next_frame, frame);
-        self.next_frame += 1;
+        // The run's own frame number: a resumed run's files carry on the numbering.
+        p.fill(frame.index, frame);
         if tx.send(p).is_err() {
             self.tx = None;
             self.join()?;

@@ -88,6 +88,7 @@ pub fn frame(k: u64, n: usize) -> Frame {
         set_bits.push(if i % 10 == 0 { 0b10 } else { 0b01 });
     }
     Frame {
+        index: k,
         step: 10 * k,
         time: k as f64 * 0.04,
         // Ids in reverse storage order, so that an id is never its index.

@@ -31,6 +31,9 @@ pub struct RunOptions {
     pub start: Option<RunPoint>,
     /// Write checkpoints as the run goes.
     pub checkpoints: Option<CheckpointPlan>,
+    /// Output a frame before the first step even when `start` has none due (a branch's
+    /// output starts where it leaves the original).
+    pub frame_at_start: bool,
 }
 
 /// Why a run ended.
@@ -297,7 +300,7 @@ fn run_inner(
     let frame_dt = 1.0 / world.scene.spec.output.fps;
     let point = opts.start.unwrap_or(RunPoint {
         next_frame: world.time,
-        frames: 0,
+        ..RunPoint::default()
     });
     let mut next_frame = point.next_frame;
     let mut index = point.frames;
@@ -307,8 +310,12 @@ fn run_inner(
     let start = Instant::now();
     let start_step = world.step;
     let mut ending = Ending::Completed;
+    let mut first = opts.frame_at_start;
     loop {
-        if wants_frames && world.time + 1e-12 >= next_frame {
+        let due = world.time + 1e-12 >= next_frame;
+        let frame_here = wants_frames && (due || first);
+        first = false;
+        if frame_here {
             let mut f = frame(world, wants_velocities);
             f.index = index;
             index += 1;
@@ -321,15 +328,18 @@ fn run_inner(
                 }
             }
             frames += 1;
-            next_frame += frame_dt;
-            // Never emit two frames for one step, even when steps are longer than frames.
-            while next_frame <= world.time {
+            if due {
                 next_frame += frame_dt;
+                // Never emit two frames for one step, even when steps are longer than frames.
+                while next_frame <= world.time {
+                    next_frame += frame_dt;
+                }
             }
         }
         let here = RunPoint {
             next_frame,
             frames: index,
+            frame_here,
         };
         if let (Some(plan), Some(due)) = (&opts.checkpoints, next_checkpoint.as_mut()) {
             if world.time + 1e-12 >= *due {

@@ -39,6 +39,8 @@ pub struct RunPoint {
     pub next_frame: f64,
     /// Frames output so far: the next frame's number.
     pub frames: u64,
+    /// A frame was output at this very step (a branch's first frame then takes its number).
+    pub frame_here: bool,
 }
 
 /// Why a checkpoint cannot be written, read or resumed.
@@ -257,11 +259,51 @@ impl Checkpoint {
     /// The world as the checkpoint left it.
     pub fn resume(self) -> Result<World, CheckpointError> {
         let scene = self.scene.clone();
-        self.into_world(scene)
+        self.into_world(scene, Continue::Resume)
+    }
+
+    /// The checkpoint's world under a changed scene: the particles, the grid and the band as
+    /// the checkpoint has them; the effects, gauges, probes, output, time and forces of `scene`.
+    /// The forces are the scene's script from the checkpoint's time on: an entry that ended
+    /// before it is past, one running at it starts again at once with its own end; forces
+    /// started from the console are not carried over. What the world is made of (the mode, the
+    /// container, the solids, the particles' spacing and kernel, the fluid, the blocks, the
+    /// `[mac]` and `[mixed]` tables) must be the checkpoint's: a change is refused, naming it.
+    pub fn branch(self, scene: Scene) -> Result<World, CheckpointError> {
+        let (was, now) = (&self.scene.spec, &scene.spec);
+        let fixed: [(&'static str, String, String); 10] = [
+            ("mode", was.mode.name().into(), now.mode.name().into()),
+            (
+                "particles.spacing",
+                was.particles.spacing.to_string(),
+                now.particles.spacing.to_string(),
+            ),
+            (
+                "particles.h",
+                was.particles.h().to_string(),
+                now.particles.h().to_string(),
+            ),
+            ("particles", dbg(&was.particles), dbg(&now.particles)),
+            ("container", dbg(&was.container), dbg(&now.container)),
+            ("solid", dbg(&was.solids), dbg(&now.solids)),
+            ("fluid", dbg(&was.fluid), dbg(&now.fluid)),
+            ("block", dbg(&was.blocks), dbg(&now.blocks)),
+            ("mac", dbg(&was.mac), dbg(&now.mac)),
+            ("mixed", dbg(&was.mixed), dbg(&now.mixed)),
+        ];
+        for (field, a, b) in fixed {
+            if a != b {
+                return Err(CheckpointError::Changed {
+                    field,
+                    why: format!("the checkpoint has {}, the scene {}", clip(&a), clip(&b)),
+                });
+            }
+        }
+        self.into_world(scene, Continue::Branch)
     }
 
     /// Build the world of `scene` and put the checkpoint's state into it.
-    fn into_world(self, scene: Scene) -> Result<World, CheckpointError> {
+    fn into_world(self, scene: Scene, how: Continue) -> Result<World, CheckpointError> {
         let mut w = World::new(scene).map_err(CheckpointError::Build)?;
         let s = self.state;
         let corrupt = |why: &str| CheckpointError::Corrupt(why.to_string());
@@ -274,8 +316,20 @@ impl Checkpoint {
         w.scripted_work = s.scripted_work;
         w.budget = s.budget;
         w.budget_stale = s.budget_stale;
-        w.forces = s.forces;
-        for (name, value) in s.parameters {
+        match how {
+            Continue::Resume => w.forces = s.forces,
+            Continue::Branch => {
+                if s.forces.is_live() {
+                    w.forces.declare_live();
+                }
+                w.forces.drop_ended(s.time);
+            }
+        }
+        let parameters = match how {
+            Continue::Resume => s.parameters,
+            Continue::Branch => Vec::new(),
+        };
+        for (name, value) in parameters {
             let p = Param::from_name(&name).map_err(|e| CheckpointError::Corrupt(e))?;
             if w.parameter(p).map(f32::to_bits) != Some(value.to_bits()) {
                 w.set_parameter(p, value);
@@ -298,6 +352,27 @@ impl Checkpoint {
         }
         w.assemble();
         Ok(w)
+    }
+}
+
+/// How a checkpoint is continued.
+#[derive(Clone, Copy)]
+enum Continue {
+    /// As it was: its forces and parameters.
+    Resume,
+    /// Under another scene: that scene's forces and parameters.
+    Branch,
+}
+
+fn dbg(x: &impl fmt::Debug) -> String {
+    format!("{x:?}")
+}
+
+/// At most 160 characters of a field's description.
+fn clip(s: &str) -> String {
+    match s.char_indices().nth(160) {
+        Some((at, _)) => format!("{}…", &s[..at]),
+        None => s.to_string(),
     }
 }
 
