@@ -35,7 +35,10 @@ fn ok(out: Output) -> Output {
 }
 
 fn failed(out: Output) -> String {
-    assert!(!out.status.success(), "macsph succeeded where it should not");
+    assert!(
+        !out.status.success(),
+        "macsph succeeded where it should not"
+    );
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
@@ -99,7 +102,10 @@ fn resume_gives_the_uninterrupted_runs_metrics_and_exported_files_to_the_bit() {
 
     let whole = metric_rows(&dir.join("whole.csv"));
     let rest = metric_rows(&dir.join("rest.csv"));
-    let from = whole.iter().position(|r| r.0 == rest[0].0).expect("the step");
+    let from = whole
+        .iter()
+        .position(|r| r.0 == rest[0].0)
+        .expect("the step");
     assert!(from > 100 && rest.len() > 100);
     assert_eq!(&whole[from..], &rest[..], "the resumed metrics");
 
@@ -140,7 +146,10 @@ fn a_kill_while_a_checkpoint_is_written_leaves_the_one_before_it_whole() {
         };
         let t0 = std::time::Instant::now();
         while !(checkpoints(&dir).len() >= whole && writing(&dir)) {
-            assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint written");
+            assert!(
+                t0.elapsed() < Duration::from_secs(120),
+                "no checkpoint written"
+            );
             std::thread::sleep(Duration::from_micros(200));
         }
         child.kill().unwrap(); // SIGKILL
@@ -153,7 +162,10 @@ fn a_kill_while_a_checkpoint_is_written_leaves_the_one_before_it_whole() {
         let _ = std::fs::remove_dir_all(&dir);
     }
     eprintln!("{inside} of 4 kills left a checkpoint half written");
-    assert!(inside > 0, "no kill landed inside a write: the test tested nothing");
+    assert!(
+        inside > 0,
+        "no kill landed inside a write: the test tested nothing"
+    );
 }
 
 #[test]
@@ -203,7 +215,11 @@ fn a_branch_with_another_viscosity_starts_on_the_originals_frame_and_then_differ
     assert!(same(&files[0]), "the first frame equals the original's");
     assert!(files.len() >= 3);
     for f in &files[1..] {
-        assert!(!same(f), "{} is the original's: the viscosity did nothing", name(f));
+        assert!(
+            !same(f),
+            "{} is the original's: the viscosity did nothing",
+            name(f)
+        );
     }
 }
 
@@ -221,7 +237,11 @@ fn a_branch_that_changes_the_spacing_is_refused_naming_the_field() {
         .unwrap());
     let text = std::fs::read_to_string(&scene).unwrap();
     let other = dir.join("other.toml");
-    std::fs::write(&other, text.replacen("spacing = 0.02", "spacing = 0.025", 1)).unwrap();
+    std::fs::write(
+        &other,
+        text.replacen("spacing = 0.02", "spacing = 0.025", 1),
+    )
+    .unwrap();
     let cks = checkpoints(&dir);
     let err = failed(
         bin()
@@ -255,7 +275,10 @@ fn resume_refuses_a_damaged_checkpoint_naming_the_file_and_the_checksum() {
     let bad = dir.join("bad.ckpt");
     std::fs::write(&bad, &bytes).unwrap();
     let err = failed(bin().arg("resume").arg(&bad).output().unwrap());
-    assert!(err.contains("bad.ckpt") && err.contains("checksum"), "{err}");
+    assert!(
+        err.contains("bad.ckpt") && err.contains("checksum"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -137,7 +137,9 @@ const VERSION: [u8; 4] = *b"VERS";
 const PARTICLES: [u8; 4] = *b"PART";
 const STATE: [u8; 4] = *b"STAT";
 
-/// Bytes a fluid particle takes in the `PART` section.
+/// Bytes a particle takes in the `PART` section at most (id, five vectors, five scalars, class,
+/// sets); a column of one value for every particle (the mass, mostly; the markers' lag outside
+/// mixed runs) takes one, and the sets as many bytes as their count needs.
 pub const PARTICLE_BYTES: usize = 4 + 5 * 12 + 5 * 4 + 1 + 8;
 
 impl World {
@@ -379,34 +381,52 @@ fn clip(s: &str) -> String {
 fn write_particles(b: &mut Vec<u8>, p: &Particles) {
     let n = p.len();
     b.extend_from_slice(&(n as u64).to_le_bytes());
-    let vec3 = |b: &mut Vec<u8>, v: &[Vec3]| {
+    for id in &p.id {
+        b.extend_from_slice(&id.to_le_bytes());
+    }
+    for v in [&p.x, &p.v_half, &p.v, &p.a, &p.wall_grad] {
         for x in v {
             for c in x.to_array() {
                 b.extend_from_slice(&c.to_le_bytes());
             }
         }
-    };
-    let f32s = |b: &mut Vec<u8>, v: &[f32]| {
+    }
+    for v in [&p.rho, &p.drho, &p.p] {
         for x in v {
             b.extend_from_slice(&x.to_le_bytes());
         }
-    };
-    for id in &p.id {
-        b.extend_from_slice(&id.to_le_bytes());
     }
-    vec3(b, &p.x);
-    vec3(b, &p.v_half);
-    vec3(b, &p.v);
-    vec3(b, &p.a);
-    vec3(b, &p.wall_grad);
-    f32s(b, &p.rho);
-    f32s(b, &p.drho);
-    f32s(b, &p.p);
-    f32s(b, &p.mass);
-    f32s(b, &p.lag);
+    for v in [&p.mass, &p.lag] {
+        // 1: one value for every particle; 0: a value each.
+        match v.first() {
+            Some(first) if v.iter().all(|x| x.to_bits() == first.to_bits()) => {
+                b.push(1);
+                b.extend_from_slice(&first.to_le_bytes());
+            }
+            _ => {
+                b.push(0);
+                for x in v {
+                    b.extend_from_slice(&x.to_le_bytes());
+                }
+            }
+        }
+    }
     b.extend(p.class.iter().map(|&c| class_code(c)));
+    let all = p.sets.iter().fold(0u64, |a, &s| a | s);
+    let width = set_width(all);
+    b.push(width as u8);
     for s in &p.sets {
-        b.extend_from_slice(&s.to_le_bytes());
+        b.extend_from_slice(&s.to_le_bytes()[..width]);
+    }
+}
+
+/// Bytes a particle's set mask needs: 1, 2, 4 or 8.
+fn set_width(all: u64) -> usize {
+    match 64 - all.leading_zeros() {
+        0..=8 => 1,
+        9..=16 => 2,
+        17..=32 => 4,
+        _ => 8,
     }
 }
 
@@ -417,10 +437,10 @@ fn class_code(c: ParticleClass) -> u8 {
 fn read_particles(bytes: &[u8]) -> Result<Particles, CheckpointError> {
     let mut r = Reader::new(bytes, "PART");
     let n = r.u64()? as usize;
-    if n.checked_mul(PARTICLE_BYTES) != Some(bytes.len() - 8) {
+    if n > bytes.len() {
         return Err(CheckpointError::Corrupt(format!(
-            "the PART section holds {} bytes for {n} particles",
-            bytes.len() - 8
+            "the PART section claims {n} particles in {} bytes",
+            bytes.len()
         )));
     }
     let f = f32::from_le_bytes;
@@ -437,16 +457,39 @@ fn read_particles(bytes: &[u8]) -> Result<Particles, CheckpointError> {
     let rho = r.column(n, f)?;
     let drho = r.column(n, f)?;
     let p = r.column(n, f)?;
-    let mass = r.column(n, f)?;
-    let lag = r.column(n, f)?;
+    let scalar = |r: &mut Reader| match r.take(1)?[0] {
+        1 => Ok(vec![r.column(1, f)?[0]; n]),
+        0 => r.column(n, f),
+        k => Err(CheckpointError::Corrupt(format!(
+            "a PART column has encoding {k}"
+        ))),
+    };
+    let mass = scalar(&mut r)?;
+    let lag = scalar(&mut r)?;
     let class = r.column(n, |[c]: [u8; 1]| {
         ParticleClass::ALL.get(c as usize).copied()
     })?;
     let class: Option<Vec<ParticleClass>> = class.into_iter().collect();
     let class =
         class.ok_or_else(|| CheckpointError::Corrupt("a particle's class is not one".into()))?;
-    let sets = r.column(n, u64::from_le_bytes)?;
-    debug_assert!(r.is_empty());
+    let width = r.take(1)?[0] as usize;
+    if ![1, 2, 4, 8].contains(&width) {
+        return Err(CheckpointError::Corrupt(format!(
+            "the sets' width is {width} bytes"
+        )));
+    }
+    let sets = (r.take(n * width)?.chunks_exact(width))
+        .map(|c| {
+            let mut b = [0; 8];
+            b[..width].copy_from_slice(c);
+            u64::from_le_bytes(b)
+        })
+        .collect();
+    if !r.is_empty() {
+        return Err(CheckpointError::Corrupt(
+            "the PART section runs on past its last column".into(),
+        ));
+    }
     Ok(Particles {
         id,
         x,
