@@ -101,26 +101,29 @@ fn main() {
     let _ = std::fs::remove_file(&file);
 
     for name in ["drop.toml", "drop_thin.toml"] {
-    let drop_scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
-    let mut world = World::new(Scene::load(&drop_scene).unwrap_or_else(|e| panic!("{e}"))).unwrap();
-    for _ in 0..10 {
-        world.step().unwrap();
-    }
-    let mut steps = Vec::new();
-    let mut dts = Vec::new();
-    for _ in 0..60 {
-        let t0 = Instant::now();
-        world.step().unwrap();
-        steps.push(t0.elapsed().as_secs_f64());
-        dts.push(world.dt() as f64);
-    }
-    let file = dir.join("drop.ckpt");
-    let write = timed(|| {
-        world.write_checkpoint(&file, RunPoint::default()).unwrap();
-    });
-    let (step, dt) = (median(&steps), median(&dts));
-    let between = 0.1 / dt * step;
-    println!(
+        let drop_scene = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(name);
+        let mut world =
+            World::new(Scene::load(&drop_scene).unwrap_or_else(|e| panic!("{e}"))).unwrap();
+        for _ in 0..10 {
+            world.step().unwrap();
+        }
+        let mut steps = Vec::new();
+        let mut dts = Vec::new();
+        for _ in 0..60 {
+            let t0 = Instant::now();
+            world.step().unwrap();
+            steps.push(t0.elapsed().as_secs_f64());
+            dts.push(world.dt() as f64);
+        }
+        let file = dir.join("drop.ckpt");
+        let write = timed(|| {
+            world.write_checkpoint(&file, RunPoint::default()).unwrap();
+        });
+        let (step, dt) = (median(&steps), median(&dts));
+        let between = 0.1 / dt * step;
+        println!(
         "{name} ({} particles, mode {}): a step {:.1} ms at dt {:.2e} s, so 0.1 s of it {:.1} s; a \
          checkpoint {:.3} s ({:.1} MB): {:.2} % of the run's wall time",
         world.len(),
@@ -132,6 +135,6 @@ fn main() {
         std::fs::metadata(&file).map_or(0.0, |m| m.len() as f64 / 1e6),
         100.0 * write / between
     );
-    let _ = std::fs::remove_file(&file);
+        let _ = std::fs::remove_file(&file);
     }
 }
