@@ -99,6 +99,18 @@ pub const SPEED_MAX: &str = "stream/speed_max";
 pub const TIMELINE_STEP: &str = "step";
 /// Timeline of the simulated time (duration, seconds).
 pub const TIMELINE_SIM_TIME: &str = "sim_time";
+/// Timeline of a stage-by-stage step (`step --stages`): `100 × step + the stage's place`.
+pub const TIMELINE_STAGE: &str = "stage";
+/// The particles after each stage of a stage-by-stage step, coloured by class, with the
+/// fields the stage wrote.
+pub const STAGE_PARTICLES: &str = "stages/particles";
+/// The stage's name and what it wrote, at each entry of the `stage` timeline.
+pub const STAGE_LOG: &str = "stages/log";
+
+/// The `stage` timeline's value of stage `index` of the step that starts at `step`.
+pub fn stage_sequence(step: u64, index: usize) -> i64 {
+    100 * step as i64 + index as i64
+}
 
 /// Entity path of a class's point cloud: `fluid/sph`, `fluid/mixa`, `fluid/mixb`, `fluid/mac`.
 pub fn class_path(class: ParticleClass) -> String {

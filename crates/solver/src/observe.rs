@@ -115,6 +115,22 @@ pub struct Layers {
     pub dropped: Vec<([f32; 4], f32)>,
 }
 
+/// The particles after one stage of a stage-by-stage step (`step --stages`).
+#[derive(Clone, Debug)]
+pub struct StageFrame {
+    /// The stage's place in the step, from 0.
+    pub index: usize,
+    /// The stage's name ([`crate::stage::Stage::name`]).
+    pub name: &'static str,
+    /// The per-particle fields the stage writes ([`crate::stage::Stage::changes`]).
+    pub changed: &'static [&'static str],
+    /// The particles as the stage left them (`step` and `time` are the step's start; every
+    /// per-particle field is filled).
+    pub frame: Frame,
+    /// Accelerations, m/s².
+    pub accelerations: Vec<[f32; 3]>,
+}
+
 /// One output frame: a snapshot of every particle, owned so it can cross a thread.
 #[derive(Clone, Debug, Default)]
 pub struct Frame {
@@ -206,6 +222,15 @@ pub trait Observer: Send {
     /// Whether this observer wants a [`GridSlice`] in frames (it costs a pass over the grid).
     fn wants_grid_slice(&self) -> bool {
         false
+    }
+    /// Whether this observer wants the particles after every stage of a step the animator
+    /// asked to see stage by stage (`step --stages`).
+    fn wants_stages(&self) -> bool {
+        false
+    }
+    /// The particles after one stage of a stage-by-stage step.
+    fn stage(&mut self, _stage: &StageFrame) -> anyhow::Result<()> {
+        Ok(())
     }
     /// Whether this observer wants metric rows.
     fn wants_metrics(&self) -> bool {

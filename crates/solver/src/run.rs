@@ -12,7 +12,7 @@ use crate::mac::{CellKind, MacGrid};
 use crate::metrics;
 use crate::observe::{
     CellValue, Frame, GaugePlace, GridSlice, InstrumentPlaces, LoadPlace, LogLevel, Observer,
-    ProbePlace, Readings, RunInfo,
+    ProbePlace, Readings, RunInfo, StageFrame,
 };
 use crate::sph::check::BlowUp;
 use crate::world::World;
@@ -383,7 +383,13 @@ fn run_inner(
             break;
         }
         let t0 = Instant::now();
-        let stepped = world.step();
+        let stepped = if control.take_staged() {
+            // The next frame shows where the stages ended.
+            first = true;
+            step_by_stage(world, observers)
+        } else {
+            world.step()
+        };
         forward_log(world, control, observers);
         stepped.map_err(RunError::BlowUp)?;
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -406,6 +412,42 @@ fn run_inner(
         frames,
         ending,
     })
+}
+
+/// One step stage by stage: every observer that wants them gets the particles after each
+/// stage. An observer's failure ends the run after the step, as a frame's would.
+fn step_by_stage(world: &mut World, observers: &mut [&mut dyn Observer]) -> Result<(), BlowUp> {
+    let mut failed = None;
+    let wanted = observers.iter().any(|o| o.wants_stages());
+    let stepped = world.step_by_stage(&mut |index, stage, w| {
+        if !wanted || failed.is_some() {
+            return;
+        }
+        let p = w.particles();
+        let s = StageFrame {
+            index,
+            name: stage.name(),
+            changed: stage.changes(),
+            frame: frame(w, true),
+            accelerations: p.a.iter().map(|a| a.to_array()).collect(),
+        };
+        for o in observers.iter_mut().filter(|o| o.wants_stages()) {
+            if let Err(e) = o.stage(&s) {
+                failed.get_or_insert(e);
+            }
+        }
+    });
+    if let Some(e) = failed {
+        for o in observers.iter_mut() {
+            o.log(
+                world.step,
+                world.time,
+                LogLevel::Error,
+                &format!("stage output failed: {e:#}"),
+            );
+        }
+    }
+    stepped
 }
 
 /// Write the checkpoint `plan` names for this step and mark it in every observer's log.

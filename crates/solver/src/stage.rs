@@ -89,6 +89,27 @@ impl Stage {
     }
 }
 
+impl Stage {
+    /// The per-particle fields the stage writes, by the names a stage-by-stage step records
+    /// them under (positions are recorded after every stage).
+    pub fn changes(self) -> &'static [&'static str] {
+        use Stage::*;
+        match self {
+            Reorder | Neighbours | Normals | TimeStep | Nodes | Checks | Instruments => &[],
+            Shepard => &["density"],
+            Pressure => &["pressure"],
+            SphForces | MacStepBesideForces | Gravity | Forces => &["acceleration"],
+            Xsph | MixaBlend | Walls => &["velocity"],
+            Integrate => &["velocity", "density"],
+            Band | Classify => &["class"],
+            MacStep => &[],
+            MixbFromGrid => &["velocity", "density", "pressure"],
+            Markers => &["velocity"],
+            MixPressureDensity => &["density", "pressure"],
+        }
+    }
+}
+
 /// One stage of the assembled step as `macsph explain` prints it.
 #[derive(Clone, Debug)]
 pub struct StageInfo {

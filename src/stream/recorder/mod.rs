@@ -28,7 +28,7 @@ use rerun::RecordingStream;
 use super::grid;
 use super::layout::{self, TIMELINE_SIM_TIME, TIMELINE_STEP};
 use macsph_solver::observe::{
-    Frame, GridSlice, Layers, LogLevel, MetricsRow, Observer, Readings, RunInfo,
+    Frame, GridSlice, Layers, LogLevel, MetricsRow, Observer, Readings, RunInfo, StageFrame,
 };
 use macsph_solver::particles::ParticleClass;
 use macsph_solver::sph::check::BlowUp;
@@ -289,6 +289,8 @@ enum Event {
         text: String,
     },
     BlowUp(BlowUp),
+    /// The particles after one stage of a stage-by-stage step.
+    Stage(Box<StageFrame>),
 }
 
 /// Streams a run into Rerun. See the module documentation for the threading and the policies,
@@ -478,6 +480,15 @@ impl Observer for RerunObserver {
 
     fn wants_metrics(&self) -> bool {
         true
+    }
+
+    fn wants_stages(&self) -> bool {
+        true
+    }
+
+    fn stage(&mut self, stage: &StageFrame) -> anyhow::Result<()> {
+        self.check_recorder()?;
+        self.send_event(Event::Stage(Box::new(stage.clone())))
     }
 
     fn frame(&mut self, frame: &Frame) -> anyhow::Result<()> {

@@ -349,6 +349,7 @@ impl Recorder {
                     .log(layout::LOG, &rerun::TextLog::new(text).with_level(level))?;
                 self.counters.log_lines.fetch_add(1, Ordering::Relaxed);
             }
+            Event::Stage(st) => self.stage(&st)?,
             Event::BlowUp(b) => {
                 self.set_time(b.step, b.time);
                 self.rec.log(
@@ -600,6 +601,65 @@ impl Recorder {
         self.counters
             .frames_recorded
             .fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// The particles after one stage, on the `stage` timeline, with the fields it wrote; the
+    /// timeline is closed after, so ordinary frames do not carry it.
+    fn stage(&mut self, st: &StageFrame) -> RecResult {
+        let f = &st.frame;
+        self.set_time(f.step, f.time);
+        (self.rec).set_time_sequence(
+            layout::TIMELINE_STAGE,
+            layout::stage_sequence(f.step, st.index),
+        );
+        let flat: Vec<f32> = f.positions.iter().flatten().copied().collect();
+        let colours: Vec<u32> = (f.classes.iter())
+            .map(|&c| layout::pack_color(layout::class_color(c)))
+            .collect();
+        let mut batches = vec![
+            layout::vec3_batch(flat, rerun::Points3D::descriptor_positions()),
+            layout::color_batch(colours, rerun::Points3D::descriptor_colors()),
+        ];
+        let length = |v: &[f32; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let mut any = rerun::AnyValues::default()
+            .with_component_from_data("id", Arc::new(UInt32Array::from(f.ids.clone())));
+        for &field in st.changed {
+            let values: Vec<f32> = match field {
+                "density" => f.densities.clone(),
+                "pressure" => f.pressures.clone(),
+                "velocity" => f.velocities.iter().map(length).collect(),
+                "acceleration" => st.accelerations.iter().map(length).collect(),
+                _ => continue,
+            };
+            let name = match field {
+                "velocity" => "speed",
+                "acceleration" => "acceleration_magnitude",
+                other => other,
+            };
+            any = any.with_component_from_data(name, Arc::new(Float32Array::from(values)));
+        }
+        if st.changed.contains(&"class") {
+            let names: Vec<&str> = f.classes.iter().map(|c| c.name()).collect();
+            any = any.with_component_from_data("class", Arc::new(StringArray::from(names)));
+        }
+        batches.extend(rerun::AsComponents::as_serialized_batches(&any));
+        self.rec.log(layout::STAGE_PARTICLES, &batches)?;
+        let writes = if st.changed.is_empty() {
+            "no per-particle field".to_string()
+        } else {
+            st.changed.join(", ")
+        };
+        self.rec.log(
+            layout::STAGE_LOG,
+            &rerun::TextLog::new(format!(
+                "step {}, stage {}: {} (writes {writes})",
+                f.step + 1,
+                st.index,
+                st.name
+            )),
+        )?;
+        self.rec.disable_timeline(layout::TIMELINE_STAGE);
         Ok(())
     }
 

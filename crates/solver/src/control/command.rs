@@ -35,6 +35,8 @@ pub enum Command {
     Resume,
     /// Advance a paused run this many steps.
     Step(u64),
+    /// Make the next step stage by stage: the particles are recorded after every stage.
+    StepStages,
     /// Change a named parameter ([`crate::params::Param`]).
     Set { param: String, value: f32 },
     /// A new set: the particles inside the region now.
@@ -63,6 +65,7 @@ impl std::error::Error for ParseError {}
 /// The one-line command summary `help` answers.
 pub const HELP: &str = "commands: force SET [accel|newton] X Y Z [for SECONDS] (accel: m/s², \
 the default; newton: N over the set's mass) | stop [SET] | pause | resume | step [N] | \
+step --stages | \
 set PARAM VALUE | select NAME box X0 Y0 Z0 X1 Y1 Z1 | select NAME sphere CX CY CZ R | list | \
 checkpoint | help | quit";
 
@@ -183,6 +186,7 @@ impl Command {
             "resume" => Command::Resume,
             "step" => match words.next() {
                 None => Command::Step(1),
+                Some("--stages") => Command::StepStages,
                 Some(w) => match w.parse::<u64>() {
                     Ok(n) if (1..=MAX_STEPS).contains(&n) => Command::Step(n),
                     _ => {

@@ -181,6 +181,8 @@ pub struct Controller {
     log: Vec<LogLine>,
     /// Where the `checkpoint` command writes, and the run's place in its output now.
     checkpoints: Option<(CheckpointPlan, RunPoint)>,
+    /// The next step goes stage by stage (`step --stages`).
+    staged: bool,
 }
 
 impl Controller {
@@ -200,6 +202,12 @@ impl Controller {
     }
 
     /// Drop the inbox: sources are told the run has ended.
+    /// Whether the step about to run goes stage by stage (asked by `step --stages`); asking
+    /// clears it.
+    pub fn take_staged(&mut self) -> bool {
+        std::mem::take(&mut self.staged)
+    }
+
     /// Where the `checkpoint` command writes (none: it is refused), and the run's place in its
     /// output before the next step.
     pub fn set_checkpoints(&mut self, plan: Option<CheckpointPlan>, here: RunPoint) {
@@ -268,6 +276,17 @@ impl Controller {
                 }
                 self.step_credit += n;
                 Ok(format!("stepping {n} from step {}", world.step_count()))
+            }
+            Command::StepStages => {
+                if self.paused {
+                    self.step_credit += 1;
+                }
+                self.staged = true;
+                Ok(format!(
+                    "step {} stage by stage ({} stages)",
+                    world.step_count() + 1,
+                    world.stages().len()
+                ))
             }
             Command::Set { param, value } => {
                 let p = Param::from_name(param)?;

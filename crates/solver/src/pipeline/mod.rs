@@ -19,18 +19,33 @@ use crate::budget::{EnergyBudget, Start};
 use crate::observe::LogLevel;
 use crate::scene::Mode;
 use crate::sph::check::BlowUp;
+use crate::stage::Stage;
 use crate::world::World;
+
+/// What a stage-by-stage step calls after each stage: its place, the stage, the world.
+pub type AfterStage<'a> = &'a mut (dyn FnMut(usize, Stage, &World) + Send);
 
 impl World {
     /// Advance one step.
     pub fn step(&mut self) -> Result<(), BlowUp> {
+        self.step_watched(None)
+    }
+
+    /// Advance one step, handing the world to `after` after every stage with the stage's
+    /// place in the step (a debugger's step, stage by stage; the numbers are those of
+    /// [`World::step`]).
+    pub fn step_by_stage(&mut self, after: AfterStage<'_>) -> Result<(), BlowUp> {
+        self.step_watched(Some(after))
+    }
+
+    fn step_watched(&mut self, after: Option<AfterStage<'_>>) -> Result<(), BlowUp> {
         // The stages run on a worker of the thread pool: their parallel loops then fork from
         // inside it, rather than each handing its work over from this thread and sleeping until
         // it is done (a wake-up per loop, and a mixed step has some thirty loops).
         if rayon::current_thread_index().is_some() {
-            self.run_stages()
+            self.run_stages(after)
         } else {
-            rayon::scope(|_| self.run_stages())
+            rayon::scope(|_| self.run_stages(after))
         }
     }
 
@@ -60,7 +75,7 @@ impl World {
         self.stage_ms = vec![0.0; self.stages.len()];
     }
 
-    fn run_stages(&mut self) -> Result<(), BlowUp> {
+    fn run_stages(&mut self, mut after: Option<AfterStage<'_>>) -> Result<(), BlowUp> {
         if self.budget_stale {
             self.restart_energy_budget();
         }
@@ -78,6 +93,9 @@ impl World {
             };
             self.stage_ms[k] = t0.elapsed().as_secs_f64() * 1e3;
             result?;
+            if let Some(f) = after.as_mut() {
+                f(k, stage, self);
+            }
         }
         self.step += 1;
         self.time += self.dt as f64;
