@@ -334,6 +334,8 @@ $("select").addEventListener("click", () => {
 $("pause").addEventListener("click", () => send("pause"));
 $("resume").addEventListener("click", () => send("resume"));
 $("step").addEventListener("click", () => send(`step ${$("step-n").value.trim() || 1}`));
+$("step-stages").addEventListener("click", () => send("step --stages"));
+$("checkpoint").addEventListener("click", () => send("checkpoint"));
 $("stop-all").addEventListener("click", () => send("stop"));
 
 // --- the event stream -------------------------------------------------------------------
