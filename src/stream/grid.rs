@@ -51,11 +51,13 @@ fn numbers(name: &'static str, values: Vec<f32>) -> rerun::AnyValues {
 }
 
 /// Logs `grid/slice/pressure` (a point per cell, with its `pressure` in Pa and `divergence` in
-/// 1/s), `grid/slice/velocity` and `grid/max_divergence` at the stream's current time.
+/// 1/s), `grid/slice/velocity` and `grid/max_divergence` at the stream's current time, each
+/// path after `prefix` (`""`; `stages/` for a stage-by-stage step's).
 pub fn log_slice(
     rec: &RecordingStream,
     s: &GridSlice,
     style: &SliceStyle,
+    prefix: &str,
 ) -> Result<(), rerun::RecordingStreamError> {
     let h = s.cell_size;
     let (lo, hi) = style.pressure;
@@ -81,7 +83,7 @@ pub fn log_slice(
             )
             .as_serialized_batches(),
     );
-    rec.log(layout::GRID_SLICE_PRESSURE, &batches)?;
+    rec.log(format!("{prefix}{}", layout::GRID_SLICE_PRESSURE), &batches)?;
 
     if let Some(scale) = style.arrow_scale {
         let vmax = style.speed_max.max(f32::MIN_POSITIVE);
@@ -102,7 +104,7 @@ pub fn log_slice(
                 .with_radii([0.06 * h])
                 .as_serialized_batches(),
         );
-        rec.log(layout::GRID_SLICE_VELOCITY, &batches)?;
+        rec.log(format!("{prefix}{}", layout::GRID_SLICE_VELOCITY), &batches)?;
     }
 
     if let Some(m) = &s.max_divergence {
@@ -118,7 +120,7 @@ pub fn log_slice(
             .with_show_labels(true);
         let mut batches = marker.as_serialized_batches();
         batches.extend(numbers("divergence", vec![m.value]).as_serialized_batches());
-        rec.log(layout::GRID_MAX_DIVERGENCE, &batches)?;
+        rec.log(format!("{prefix}{}", layout::GRID_MAX_DIVERGENCE), &batches)?;
     }
     Ok(())
 }

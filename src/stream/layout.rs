@@ -106,6 +106,9 @@ pub const TIMELINE_STAGE: &str = "stage";
 pub const STAGE_PARTICLES: &str = "stages/particles";
 /// The stage's name and what it wrote, at each entry of the `stage` timeline.
 pub const STAGE_LOG: &str = "stages/log";
+/// Before the grid's slice paths, the slice after a stage-by-stage step's grid stage
+/// (`stages/grid/slice/pressure`, …).
+pub const STAGE_PREFIX: &str = "stages/";
 
 /// The `stage` timeline's value of stage `index` of the step that starts at `step`.
 pub fn stage_sequence(step: u64, index: usize) -> i64 {

@@ -125,7 +125,7 @@ pub struct StageFrame {
     /// The per-particle fields the stage writes ([`crate::stage::Stage::changes`]).
     pub changed: &'static [&'static str],
     /// The particles as the stage left them (`step` and `time` are the step's start; every
-    /// per-particle field is filled).
+    /// per-particle field is filled), and after the grid's stage the grid's slice.
     pub frame: Frame,
     /// Accelerations, m/s².
     pub accelerations: Vec<[f32; 3]>,

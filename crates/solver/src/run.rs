@@ -15,6 +15,7 @@ use crate::observe::{
     ProbePlace, Readings, RunInfo, StageFrame,
 };
 use crate::sph::check::BlowUp;
+use crate::stage::Stage;
 use crate::world::World;
 
 /// How long to run, and how a run is stopped from outside.
@@ -424,11 +425,15 @@ fn step_by_stage(world: &mut World, observers: &mut [&mut dyn Observer]) -> Resu
             return;
         }
         let p = w.particles();
+        let mut f = frame(w, true);
+        if matches!(stage, Stage::MacStep | Stage::MacStepBesideForces) {
+            f.grid = w.mac_grid().map(|g| grid_slice(g, w.tait.rho0));
+        }
         let s = StageFrame {
             index,
             name: stage.name(),
             changed: stage.changes(),
-            frame: frame(w, true),
+            frame: f,
             accelerations: p.a.iter().map(|a| a.to_array()).collect(),
         };
         for o in observers.iter_mut().filter(|o| o.wants_stages()) {

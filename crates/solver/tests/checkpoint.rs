@@ -85,9 +85,20 @@ fn cubes(mode: &str) -> World {
     World::new(scene).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The coarse cubes in pure SPH with a filtered pressure probe (its window crosses the
+/// checkpoint).
+fn probed_cubes() -> World {
+    let path = common::repo("scenes/cubes_coarse.toml");
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[[probe]]\nname = \"floor\"\nat = [0.3, 0.0, 0.08]\nfilter = 0.02\n";
+    World::new(Scene::parse(&path, text).unwrap_or_else(|e| panic!("{e}")))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
 #[test]
 fn a_resumed_sph_run_equals_the_uninterrupted_one_with_a_force_across_the_checkpoint() {
-    let w = resumes_bitwise(|| cubes("sph"), 120, 60);
+    let w = resumes_bitwise(probed_cubes, 120, 60);
+    assert!(metrics::column_names(&w).iter().any(|c| c == "probe_floor"));
     assert!(
         w.forces().active().iter().any(|f| f.set == "cube_a"),
         "the raise is still on after the checkpoint"

@@ -590,7 +590,7 @@ impl Recorder {
         }
         self.log_layers(f.layers.as_ref())?;
         if let Some(g) = f.grid.as_ref().filter(|_| self.opts.mac_slice) {
-            self.log_grid(g)?;
+            self.log_grid(g, "")?;
         }
         if self.opts.show_sets && !self.set_paths.is_empty() && f.set_bits.len() == n {
             self.log_sets(f)?;
@@ -645,6 +645,9 @@ impl Recorder {
         }
         batches.extend(rerun::AsComponents::as_serialized_batches(&any));
         self.rec.log(layout::STAGE_PARTICLES, &batches)?;
+        if let Some(g) = &f.grid {
+            self.log_grid(g, layout::STAGE_PREFIX)?;
+        }
         let writes = if st.changed.is_empty() {
             "no per-particle field".to_string()
         } else {
@@ -704,7 +707,7 @@ impl Recorder {
         self.rec.log(layout::VELOCITY, &batches)
     }
 
-    fn log_grid(&mut self, g: &GridSlice) -> RecResult {
+    fn log_grid(&mut self, g: &GridSlice, prefix: &str) -> RecResult {
         let frame_max = g
             .velocity
             .iter()
@@ -717,7 +720,7 @@ impl Recorder {
             speed_max: self.opts.speed_max.unwrap_or(self.grid_speed_max),
             arrow_scale: self.opts.arrows.then_some(self.opts.arrow_scale),
         };
-        grid::log_slice(&self.rec, g, &style)
+        grid::log_slice(&self.rec, g, &style, prefix)
     }
 
     fn log_layers(&mut self, layers: Option<&Layers>) -> RecResult {

@@ -3,8 +3,8 @@
 //! A checkpoint holds what a step hands the next: every per-particle array, the set names, the
 //! grid's fields and cell flags, the coupling's per-column band and node state, the forces
 //! (the script still to come and the active ones), the energy budget, the time step's history,
-//! time and step, the parameters changed since the start, and the run's place in its output
-//! (the next frame's time and number). What a scene determines (the walls, the kernel, the
+//! time and step, the parameters changed since the start, the probes' filter windows, and the
+//! run's place in its output (the next frame's time and number). What a scene determines (the walls, the kernel, the
 //! grid's shape, the stage list) is built again from the scene's text, which the file carries.
 //! Resuming is therefore `World::new(scene)` and then this state put back: a resumed run steps
 //! through exactly the numbers the uninterrupted one would (`tests/checkpoint.rs`).
@@ -24,6 +24,7 @@ use crate::budget::EnergyBudget;
 use crate::build::BuildError;
 use crate::coupling::Coupling;
 use crate::effects::timed_force::Forces;
+use crate::instruments::probe::Probe;
 use crate::mac::GridState;
 use crate::params::Param;
 use crate::particles::{ParticleClass, Particles};
@@ -129,6 +130,8 @@ struct State {
     parameters: Vec<(String, f32)>,
     grid: Option<GridPart>,
     coupling: Option<Coupling>,
+    /// The probes, with their filters' windows.
+    probes: Vec<Probe>,
     run: RunPoint,
 }
 
@@ -179,6 +182,7 @@ impl World {
                     lid_work: m.lid_work,
                 }),
                 coupling: self.coupling.clone(),
+                probes: self.probes.clone(),
                 run,
             };
             postcard::to_io(&state, b).expect("a Vec takes every write");
@@ -327,10 +331,17 @@ impl Checkpoint {
                 w.forces.drop_ended(s.time);
             }
         }
-        let parameters = match how {
-            Continue::Resume => s.parameters,
-            Continue::Branch => Vec::new(),
+        // A branch's probes are its scene's; their filters start afresh.
+        let (parameters, probes) = match how {
+            Continue::Resume => (s.parameters, Some(s.probes)),
+            Continue::Branch => (Vec::new(), None),
         };
+        if let Some(probes) = probes {
+            if probes.len() != w.probes.len() {
+                return Err(corrupt("its probes are not its scene's"));
+            }
+            w.probes = probes;
+        }
         for (name, value) in parameters {
             let p = Param::from_name(&name).map_err(|e| CheckpointError::Corrupt(e))?;
             if w.parameter(p).map(f32::to_bits) != Some(value.to_bits()) {

@@ -59,7 +59,7 @@ pub struct ProbeFrame<'a> {
     pub mac: Option<&'a MacGrid>,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Probe {
     pub name: String,
     pub at: Vec3,
