@@ -318,11 +318,13 @@ fn checkpoint_plan(args: &GoArgs) -> anyhow::Result<Option<CheckpointPlan>> {
     let dir = (args.checkpoint_dir.clone()).unwrap_or_else(|| PathBuf::from("checkpoints"));
     std::fs::create_dir_all(&dir)
         .map_err(|e| anyhow::anyhow!("--checkpoint-dir {}: {e}", dir.display()))?;
-    Ok(Some(CheckpointPlan { every, dir }))
+    Ok(Some(CheckpointPlan {
+        every,
+        dir,
+        name: None,
+    }))
 }
 
-/// Run `world` with the outputs and controls `args` ask for; `source` names the run in
-/// messages.
 /// Where a run's output starts.
 enum Start {
     /// At frame 0, now.
@@ -333,13 +335,19 @@ enum Start {
     Branch(RunPoint),
 }
 
+/// Run `world` with the outputs and controls `args` ask for; `source` names the run in
+/// messages.
 fn drive(mut world: World, start: Start, args: &GoArgs, source: &Path) -> anyhow::Result<()> {
     let (start, branch) = match start {
         Start::Fresh => (None, false),
         Start::Resume(at) => (Some(at), false),
         Start::Branch(at) => (Some(at), true),
     };
-    let checkpoints = checkpoint_plan(args)?;
+    let mut checkpoints = checkpoint_plan(args)?;
+    if let (Some(plan), true) = (checkpoints.as_mut(), branch) {
+        let step = world.step_count();
+        plan.name = Some(format!("{}_from{step}", world.scene().name));
+    }
     // Open every output before the first step, so a bad path costs nothing.
     let mut outputs: Vec<Box<dyn Observer>> = Vec::new();
     let export = match &args.export {

@@ -237,3 +237,49 @@ fn a_checkpoint_keeps_a_parameter_changed_during_the_run() {
         .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(back.parameter(Param::Viscosity), Some(0.07));
 }
+
+#[test]
+fn a_branch_under_stronger_gravity_puts_it_on_the_grid_and_runs_without_a_false_energy_gain() {
+    let mut w = thin_cubes();
+    for _ in 0..20 {
+        w.step().unwrap_or_else(|e| panic!("{e}"));
+    }
+    let bytes = w.checkpoint(RunPoint::default());
+    let scene = w.scene();
+    let text = scene.text.replacen(
+        "gravity = {}",
+        "gravity = { acceleration = [0.0, -19.62, 0.0] }",
+        1,
+    );
+    assert_ne!(text, scene.text);
+    let heavier = Scene::parse(&scene.path, text).unwrap_or_else(|e| panic!("{e}"));
+    let mut branch = (Checkpoint::from_bytes(&bytes))
+        .and_then(|c| c.branch(heavier))
+        .unwrap_or_else(|e| panic!("{e}"));
+    for _ in 0..40 {
+        branch.step().unwrap_or_else(|e| panic!("the branch: {e}"));
+    }
+    let g = branch.gravity().expect("gravity").g;
+    assert_eq!(g.y, -19.62);
+    // The grid's bulk falls under the branch's gravity too: its pressure under the pool
+    // is about twice the original's.
+    let p = |w: &World| {
+        w.mac_grid()
+            .expect("a grid")
+            .pressure()
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max)
+    };
+    let mut original = Checkpoint::from_bytes(&bytes)
+        .and_then(Checkpoint::resume)
+        .unwrap();
+    for _ in 0..40 {
+        original.step().unwrap_or_else(|e| panic!("{e}"));
+    }
+    let ratio = p(&branch) / p(&original);
+    assert!(
+        (1.6..2.4).contains(&ratio),
+        "the grid's pressure ratio {ratio}"
+    );
+}

@@ -132,6 +132,8 @@ struct State {
     coupling: Option<Coupling>,
     /// The probes, with their filters' windows.
     probes: Vec<Probe>,
+    /// Each load's last force and torque (N, N·m), what the next frame shows.
+    loads: Vec<(DVec3, DVec3)>,
     run: RunPoint,
 }
 
@@ -183,6 +185,7 @@ impl World {
                 }),
                 coupling: self.coupling.clone(),
                 probes: self.probes.clone(),
+                loads: self.loads.iter().map(|l| (l.force, l.torque)).collect(),
                 run,
             };
             postcard::to_io(&state, b).expect("a Vec takes every write");
@@ -207,6 +210,8 @@ pub struct Checkpoint {
     scene: Scene,
     particles: Particles,
     state: State,
+    /// A branch's scene declares the checkpoint's probes as they were.
+    same_probes: bool,
     /// The macsph version that wrote it.
     pub written_by: String,
 }
@@ -225,6 +230,13 @@ impl Checkpoint {
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, CheckpointError> {
         let sections = Sections::parse(bytes)?;
         let written_by = Reader::new(sections.get(VERSION)?, "VERS").string()?;
+        let this = env!("CARGO_PKG_VERSION");
+        if written_by != this {
+            // The state section is the solver's own types, which may change between versions.
+            return Err(CheckpointError::Corrupt(format!(
+                "it was written by macsph {written_by}; this is macsph {this}"
+            )));
+        }
         let mut r = Reader::new(sections.get(SCENE)?, "SCEN");
         let path = PathBuf::from(r.string()?);
         let text = r.string()?;
@@ -241,6 +253,7 @@ impl Checkpoint {
             scene,
             particles,
             state,
+            same_probes: false,
             written_by,
         })
     }
@@ -305,7 +318,12 @@ impl Checkpoint {
                 });
             }
         }
-        self.into_world(scene, Continue::Branch)
+        let same_probes = dbg(&was.probes) == dbg(&now.probes);
+        Self {
+            same_probes,
+            ..self
+        }
+        .into_world(scene, Continue::Branch)
     }
 
     /// Build the world of `scene` and put the checkpoint's state into it.
@@ -313,6 +331,13 @@ impl Checkpoint {
         let mut w = World::new(scene).map_err(CheckpointError::Build)?;
         let s = self.state;
         let corrupt = |why: &str| CheckpointError::Corrupt(why.to_string());
+        if self.particles.len() != w.particles.len() {
+            return Err(CheckpointError::Corrupt(format!(
+                "it holds {} particles where its scene makes {}",
+                self.particles.len(),
+                w.particles.len()
+            )));
+        }
         w.particles = self.particles;
         w.sets = s.sets;
         w.step = s.step;
@@ -321,7 +346,9 @@ impl Checkpoint {
         w.dt_prev = s.dt_prev;
         w.scripted_work = s.scripted_work;
         w.budget = s.budget;
-        w.budget_stale = s.budget_stale;
+        // A branch may change gravity or surface tension: its budget starts again from the
+        // state it starts from.
+        w.budget_stale = s.budget_stale || matches!(how, Continue::Branch);
         match how {
             Continue::Resume => w.forces = s.forces,
             Continue::Branch => {
@@ -331,10 +358,11 @@ impl Checkpoint {
                 w.forces.drop_ended(s.time);
             }
         }
-        // A branch's probes are its scene's; their filters start afresh.
+        // A branch's probes are its scene's: unchanged, they keep their filters' windows.
+        let same_probes = self.same_probes;
         let (parameters, probes) = match how {
             Continue::Resume => (s.parameters, Some(s.probes)),
-            Continue::Branch => (Vec::new(), None),
+            Continue::Branch => (Vec::new(), same_probes.then_some(s.probes)),
         };
         if let Some(probes) = probes {
             if probes.len() != w.probes.len() {
@@ -350,8 +378,13 @@ impl Checkpoint {
         }
         match (w.mac.as_mut(), s.grid) {
             (Some(mac), Some(g)) => {
+                // A branch's gravity is its scene's.
+                let fresh = (mac.body_accel, mac.grid.body_accel);
                 mac.grid.restore(g.grid).map_err(CheckpointError::Corrupt)?;
                 mac.body_accel = g.body_accel;
+                if let Continue::Branch = how {
+                    (mac.body_accel, mac.grid.body_accel) = fresh;
+                }
                 mac.substeps = g.substeps;
                 mac.lid_work = g.lid_work;
             }
@@ -362,6 +395,12 @@ impl Checkpoint {
             (Some(c), Some(saved)) => *c = saved,
             (None, None) => {}
             _ => return Err(corrupt("its coupling does not match its mode")),
+        }
+        if s.loads.len() != w.loads.len() {
+            return Err(corrupt("its loads are not its scene's"));
+        }
+        for (l, (force, torque)) in w.loads.iter_mut().zip(s.loads) {
+            (l.force, l.torque) = (force, torque);
         }
         w.assemble();
         Ok(w)
@@ -524,8 +563,11 @@ pub struct CheckpointPlan {
     /// Simulated time between checkpoints, seconds (infinite: only those asked for by the
     /// `checkpoint` command).
     pub every: f64,
-    /// The folder the files go in, `<scene>_<step:08>.ckpt`.
+    /// The folder the files go in, `<name>_<step:08>.ckpt`.
     pub dir: PathBuf,
+    /// The files' name before the step: the scene's name by default; a branch's carries
+    /// where it branched (`<scene>_from<step>`), so it never overwrites the original's.
+    pub name: Option<String>,
 }
 
 impl CheckpointPlan {
@@ -536,7 +578,7 @@ impl CheckpointPlan {
 
     /// The file of the checkpoint at the world's present step.
     pub fn path(&self, w: &World) -> PathBuf {
-        self.dir
-            .join(format!("{}_{:08}.ckpt", w.scene.name, w.step))
+        let name = self.name.as_deref().unwrap_or(&w.scene.name);
+        self.dir.join(format!("{name}_{:08}.ckpt", w.step))
     }
 }

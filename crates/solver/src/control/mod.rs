@@ -201,7 +201,6 @@ impl Controller {
         self.inbox.is_some()
     }
 
-    /// Drop the inbox: sources are told the run has ended.
     /// Whether the step about to run goes stage by stage (asked by `step --stages`); asking
     /// clears it.
     pub fn take_staged(&mut self) -> bool {
@@ -214,6 +213,7 @@ impl Controller {
         self.checkpoints = plan.map(|p| (p, here));
     }
 
+    /// Drop the inbox: sources are told the run has ended.
     pub fn close(&mut self) {
         self.inbox = None;
     }

@@ -142,7 +142,6 @@ impl Forces {
         ended
     }
 
-    /// Start `force`, replacing the force its set had.
     /// Drop the script's entries that end at or before `t` (a run continued from `t` under
     /// this script).
     pub fn drop_ended(&mut self, t: f64) {
@@ -150,6 +149,7 @@ impl Forces {
             .retain(|s| !matches!(s.until, Until::At(end) if end <= t));
     }
 
+    /// Start `force`, replacing the force its set had.
     pub fn start(&mut self, force: TimedForce) {
         self.active.retain(|f| f.bit != force.bit);
         let at = self.active.partition_point(|f| f.bit < force.bit);
