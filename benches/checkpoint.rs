@@ -13,7 +13,7 @@
 //! `cargo bench --bench checkpoint [-- N]` (the block's edge, default 100).
 
 mod shared;
-use shared::{median, Args};
+use shared::{block, median, Args};
 
 use std::path::Path;
 use std::time::Instant;
@@ -23,23 +23,6 @@ use macsph_solver::scene::Scene;
 use macsph_solver::world::World;
 
 const ROUNDS: usize = 5;
-
-/// The bundled block scene with its block `n` particles on a side.
-fn block(n: usize) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench_block.toml");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let side = 0.02 * n as f64;
-    let text = text
-        .replace(
-            "max = [0.8, 0.84, 0.8]",
-            &format!("max = [{side}, {}, {side}]", 1.05 * side),
-        )
-        .replace(
-            "max = [0.8, 0.8, 0.8]",
-            &format!("max = [{side}, {side}, {side}]"),
-        );
-    Scene::from_text(&text).unwrap_or_else(|e| panic!("{e}"))
-}
 
 /// Median seconds of `ROUNDS` calls of `f`.
 fn timed(mut f: impl FnMut()) -> f64 {

@@ -7,13 +7,11 @@
 //! `cargo bench --bench sph_scaling [-- N…]` (edge counts; default `22 46 100`).
 
 mod shared;
-use shared::{median, Args};
+use shared::{block, median, Args};
 
-use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use macsph_solver::scene::Scene;
 use macsph_solver::world::World;
 
 const WARMUP_STEPS: usize = 5;
@@ -32,23 +30,6 @@ fn resident_bytes() -> u64 {
                 .and_then(|kb| kb.parse::<u64>().ok())
         })
         .map_or(0, |kb| kb * 1024)
-}
-
-/// The bundled block scene with its block `n` particles on a side.
-fn block(n: usize) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench_block.toml");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let side = 0.02 * n as f64;
-    let text = text
-        .replace(
-            "max = [0.8, 0.84, 0.8]",
-            &format!("max = [{side}, {}, {side}]", 1.05 * side),
-        )
-        .replace(
-            "max = [0.8, 0.8, 0.8]",
-            &format!("max = [{side}, {side}, {side}]"),
-        );
-    Scene::from_text(&text).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// One size, in this process: prints one line.

@@ -153,3 +153,22 @@ fn positive(text: &str) -> Option<f64> {
         .ok()
         .filter(|x| x.is_finite() && *x > 0.0)
 }
+
+/// `scenes/bench_block.toml` with its block `n` particles on a side (spacing 0.02 m) in a box
+/// `n·0.02` wide and 5 % taller.
+#[allow(dead_code)]
+pub fn block(n: usize) -> macsph_solver::scene::Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench_block.toml");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let side = 0.02 * n as f64;
+    let text = text
+        .replace(
+            "max = [0.8, 0.84, 0.8]",
+            &format!("max = [{side}, {}, {side}]", 1.05 * side),
+        )
+        .replace(
+            "max = [0.8, 0.8, 0.8]",
+            &format!("max = [{side}, {side}, {side}]"),
+        );
+    macsph_solver::scene::Scene::from_text(&text).unwrap_or_else(|e| panic!("{e}"))
+}

@@ -307,6 +307,7 @@ fn run_inner(
     let mut index = point.frames;
     let mut frames = 0u64;
     let mut next_checkpoint = (opts.checkpoints.as_ref()).map(|c| c.next_after(world.time));
+    control.set_checkpoints(opts.checkpoints.clone());
 
     let start = Instant::now();
     let start_step = world.step;
@@ -348,7 +349,7 @@ fn run_inner(
                 *due = plan.next_after(world.time);
             }
         }
-        control.set_checkpoints(opts.checkpoints.clone(), here);
+        control.set_run_point(here);
         if world.time >= until - 1e-12 || world.step - start_step >= max_steps {
             break;
         }

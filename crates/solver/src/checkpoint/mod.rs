@@ -210,8 +210,6 @@ pub struct Checkpoint {
     scene: Scene,
     particles: Particles,
     state: State,
-    /// A branch's scene declares the checkpoint's probes as they were.
-    same_probes: bool,
     /// The macsph version that wrote it.
     pub written_by: String,
 }
@@ -253,7 +251,6 @@ impl Checkpoint {
             scene,
             particles,
             state,
-            same_probes: false,
             written_by,
         })
     }
@@ -319,11 +316,7 @@ impl Checkpoint {
             }
         }
         let same_probes = dbg(&was.probes) == dbg(&now.probes);
-        Self {
-            same_probes,
-            ..self
-        }
-        .into_world(scene, Continue::Branch)
+        self.into_world(scene, Continue::Branch { same_probes })
     }
 
     /// Build the world of `scene` and put the checkpoint's state into it.
@@ -348,10 +341,10 @@ impl Checkpoint {
         w.budget = s.budget;
         // A branch may change gravity or surface tension: its budget starts again from the
         // state it starts from.
-        w.budget_stale = s.budget_stale || matches!(how, Continue::Branch);
+        w.budget_stale = s.budget_stale || matches!(how, Continue::Branch { .. });
         match how {
             Continue::Resume => w.forces = s.forces,
-            Continue::Branch => {
+            Continue::Branch { .. } => {
                 if s.forces.is_live() {
                     w.forces.declare_live();
                 }
@@ -359,10 +352,9 @@ impl Checkpoint {
             }
         }
         // A branch's probes are its scene's: unchanged, they keep their filters' windows.
-        let same_probes = self.same_probes;
         let (parameters, probes) = match how {
             Continue::Resume => (s.parameters, Some(s.probes)),
-            Continue::Branch => (Vec::new(), same_probes.then_some(s.probes)),
+            Continue::Branch { same_probes } => (Vec::new(), same_probes.then_some(s.probes)),
         };
         if let Some(probes) = probes {
             if probes.len() != w.probes.len() {
@@ -371,7 +363,7 @@ impl Checkpoint {
             w.probes = probes;
         }
         for (name, value) in parameters {
-            let p = Param::from_name(&name).map_err(|e| CheckpointError::Corrupt(e))?;
+            let p = Param::from_name(&name).map_err(CheckpointError::Corrupt)?;
             if w.parameter(p).map(f32::to_bits) != Some(value.to_bits()) {
                 w.set_parameter(p, value);
             }
@@ -382,7 +374,7 @@ impl Checkpoint {
                 let fresh = (mac.body_accel, mac.grid.body_accel);
                 mac.grid.restore(g.grid).map_err(CheckpointError::Corrupt)?;
                 mac.body_accel = g.body_accel;
-                if let Continue::Branch = how {
+                if let Continue::Branch { .. } = how {
                     (mac.body_accel, mac.grid.body_accel) = fresh;
                 }
                 mac.substeps = g.substeps;
@@ -412,8 +404,9 @@ impl Checkpoint {
 enum Continue {
     /// As it was: its forces and parameters.
     Resume,
-    /// Under another scene: that scene's forces and parameters.
-    Branch,
+    /// Under another scene: that scene's forces and parameters, and its probes unless it
+    /// declares them as the checkpoint's scene did.
+    Branch { same_probes: bool },
 }
 
 fn dbg(x: &impl fmt::Debug) -> String {

@@ -179,8 +179,10 @@ pub struct Controller {
     step_credit: u64,
     quit: bool,
     log: Vec<LogLine>,
-    /// Where the `checkpoint` command writes, and the run's place in its output now.
-    checkpoints: Option<(CheckpointPlan, RunPoint)>,
+    /// Where the `checkpoint` command writes (none: it is refused).
+    checkpoints: Option<CheckpointPlan>,
+    /// The run's place in its output before the next step, for the `checkpoint` command.
+    here: RunPoint,
     /// The next step goes stage by stage (`step --stages`).
     staged: bool,
 }
@@ -207,10 +209,15 @@ impl Controller {
         std::mem::take(&mut self.staged)
     }
 
-    /// Where the `checkpoint` command writes (none: it is refused), and the run's place in its
-    /// output before the next step.
-    pub fn set_checkpoints(&mut self, plan: Option<CheckpointPlan>, here: RunPoint) {
-        self.checkpoints = plan.map(|p| (p, here));
+    /// Where the `checkpoint` command writes (none: it is refused); set once, at the run's
+    /// start.
+    pub fn set_checkpoints(&mut self, plan: Option<CheckpointPlan>) {
+        self.checkpoints = plan;
+    }
+
+    /// The run's place in its output before the next step (what a checkpoint records).
+    pub fn set_run_point(&mut self, here: RunPoint) {
+        self.here = here;
     }
 
     /// Drop the inbox: sources are told the run has ended.
@@ -304,14 +311,14 @@ impl Controller {
             Command::Select { name, region } => world.select(name, region),
             Command::List => Ok(self.list(world)),
             Command::Checkpoint => {
-                let Some((plan, here)) = &self.checkpoints else {
+                let (Some(plan), here) = (&self.checkpoints, self.here) else {
                     return Err("this run writes no checkpoints (start it with \
                                 --checkpoint-dir DIR)"
                         .into());
                 };
                 let path = plan.path(world);
                 let bytes = world
-                    .write_checkpoint(&path, *here)
+                    .write_checkpoint(&path, here)
                     .map_err(|e| e.to_string())?;
                 Ok(format!(
                     "checkpoint {} at step {}, t = {} s ({:.1} MB)",
