@@ -274,22 +274,27 @@ fn no_node_of_the_mixed_bowl_lies_inside_the_bowl() {
     }
 }
 
-/// `scenes/dam_break_cylinder.toml` in mixed mode with its thin band (0.08 m) runs its first
-/// 300 steps with every blow-up check of a run (energy within the forces' work included); at
-/// 0.04 m the start tripped the energy check within 30 steps.
+/// `scenes/dam_break_cylinder.toml` in mixed mode with its thin band (0.08 m) and with one half
+/// as thick runs its first 300 steps with every blow-up check of a run (energy within the
+/// forces' work included). At 0.04 m the held columns' limit rises a cell every nine steps at
+/// the start; when MIXB took the grid's pressure in those steps, the third rise tripped the
+/// energy check at step 28.
 #[test]
 fn the_dam_break_over_a_cylinder_runs_mixed_from_its_start() {
-    let mut scene = common::scene("dam_break_cylinder.toml");
-    scene.spec.mode = macsph_solver::scene::Mode::Mixed;
-    scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
-    let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
-    let opts = macsph_solver::run::RunOptions {
-        steps: Some(300),
-        ..Default::default()
-    };
-    let observer = &mut macsph_solver::observe::NoopObserver;
-    let summary = macsph_solver::run::run(&mut world, &mut [observer], &opts)
-        .unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(summary.steps, 300);
-    common::assert_contained(&world, "after 300 steps");
+    for thickness in [0.08, 0.04] {
+        let mut scene = common::scene("dam_break_cylinder.toml");
+        scene.spec.mode = macsph_solver::scene::Mode::Mixed;
+        scene.spec.mixed.as_mut().expect("a [mixed] table").thickness = Some(thickness);
+        scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
+        let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
+        let opts = macsph_solver::run::RunOptions {
+            steps: Some(300),
+            ..Default::default()
+        };
+        let observer = &mut macsph_solver::observe::NoopObserver;
+        let summary = macsph_solver::run::run(&mut world, &mut [observer], &opts)
+            .unwrap_or_else(|e| panic!("band {thickness} m: {e}"));
+        assert_eq!(summary.steps, 300);
+        common::assert_contained(&world, &format!("band {thickness} m, after 300 steps"));
+    }
 }

@@ -105,8 +105,17 @@ pub fn blend(c: &Coupling, p: &mut Particles, dt: f32) {
 /// pressure follows from eq. 6 in the next step's pressure stage. (Blending the MIXA density
 /// towards the grid's, like its velocity, was tried: it pulled the band's pressure towards the
 /// grid's hydrostatic one every step and fed a slow rise of the band, 0.6 J over 0.75 s on the
-/// coarse drop, so it is not done.)
+/// coarse drop, so it is not done.) In a step whose band moved a column ([`Band::changed`]) MIXB
+/// keeps the density it had: that step's projection solves for another set of cells, and its
+/// pressure carries the impulse that takes the freed cells' divergence out, not the liquid's
+/// pressure (on the dam break over a cylinder with a 0.04 m band, MIXB's density jumped by up to
+/// 4 kg/m³, 2.5 kPa, for the one step, and the third jump tripped the energy check).
+///
+/// [`Band::changed`]: super::band::Band::changed
 pub fn mixb_pressure_density(c: &Coupling, p: &mut Particles, grid: &MacGrid, tait: &Tait) {
+    if !c.band.changed.is_empty() {
+        return;
+    }
     let t = *tait;
     let (x, class) = (&p.x, &p.class);
     let pr = DisjointWrites::new(&mut p.p);
