@@ -170,9 +170,12 @@ fn water_at_rest_in_a_vessel_tilted_30_degrees_stays_level() {
 /// `wall_pressure = "hydrostatic"`. A freely sliding liquid has no pressure gradient along the
 /// plane, so the walls' departure from `g` along it must be gravity's whole part there,
 /// `0.5 g`, which is `WallPressure::ALONG_MAX`: the pass's estimate, noisy about that value,
-/// is clipped on one side, and the walls push the block uphill. With the cap at `1 g` it
-/// slides 1.9 % slow, but then the mixed dam break over a cylinder trips the energy check at
-/// its 28th step (the departure does work the walls' continuity term does not pay for).
+/// is clipped on one side, and the walls push the block uphill. Held within `0.5 g` of the
+/// segment from zero to that free slide instead, it slides 2.8 % slow, but on vertical walls
+/// the segment reaches a free fall and lets the noise through upwards alone: pure SPH's
+/// standing wave then rings 0.27 % slower and the mixed model's period falls 1.16 % from it
+/// (the bar is 1 %). The segment weighted by the wall's support (`cos θ`, none on a vertical
+/// wall) leaves it 4.0 % slow. docs/validation.md, Solids of any shape.
 #[test]
 #[ignore = "open: the walls' departure cap holds a sliding liquid back (-5.4 %); docs/validation.md, Solids of any shape"]
 fn a_block_on_a_frictionless_incline_slides_at_g_sin_theta() {
