@@ -34,7 +34,7 @@ fn splash_hands_its_crater_to_sph_and_no_drop_particle_to_the_grid_in_mixed_mode
 }
 
 #[test]
-#[ignore = "open, and without a trustworthy reference: the drop's liquid reaches 0.1655 m, not \
+#[ignore = "open, and without a trustworthy reference: the drop's liquid reaches 0.171 m, not \
             below MIXB's top (0.162 m); the crater's columns go to SPH as the crater passes \
             their nodes, and the liquid beneath, the grid's until then, carries the irrotational \
             flow, not pure SPH's, which takes the drop to 0.137 m on a deep flow 2 to 4 times \
@@ -52,7 +52,7 @@ fn splash_carries_sph_particles_deep_below_the_interface_in_mixed_mode() {
 
 #[test]
 #[ignore = "open, and without a trustworthy reference: the mixed model lifts the MAC markers \
-            from below 0.114 m to 0.146 m, not into MIXA (0.162 m); pure SPH lifts 23 of them \
+            from below 0.114 m to 0.144 m, not into MIXA (0.162 m); pure SPH lifts 23 of them \
             above 0.162 m, but at 0.04 s, before the drop's liquid passes 0.25 m, its flow at \
             0.1 m is 2 to 4 times the irrotational flow its own velocities at 0.225 m allow, \
             and the grid's is that flow; from 0.05 s the crater's columns go to SPH as the \
