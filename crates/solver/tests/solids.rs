@@ -287,7 +287,12 @@ fn the_dam_break_over_a_cylinder_runs_mixed_from_its_start() {
     for thickness in [0.08, 0.04] {
         let mut scene = common::scene("dam_break_cylinder.toml");
         scene.spec.mode = macsph_solver::scene::Mode::Mixed;
-        scene.spec.mixed.as_mut().expect("a [mixed] table").thickness = Some(thickness);
+        scene
+            .spec
+            .mixed
+            .as_mut()
+            .expect("a [mixed] table")
+            .thickness = Some(thickness);
         scene.revalidate().unwrap_or_else(|e| panic!("{e}"));
         let mut world = World::new(scene).unwrap_or_else(|e| panic!("{e}"));
         let opts = macsph_solver::run::RunOptions {
